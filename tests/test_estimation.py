@@ -190,3 +190,31 @@ def test_ukf_bad_inputs():
     ukf.P = np.diag([1.0, -1.0, 1.0])
     with pytest.raises(ValueError, match="not positive definite"):
         ukf.update(0.0, np.zeros(2))
+
+
+@pytest.mark.parametrize("cls", [BiasEKF, BiasUKF])
+def test_filters_reject_bad_construction_and_measurements(cls):
+    P = np.diag([225.0, 225.0, 0.01])
+    x0 = np.array([280.0, 280.0, 0.0])
+    with pytest.raises(ValueError, match=f"{cls.__name__}: P must be symmetric positive definite"):
+        cls(x0, np.diag([225.0, -1.0, 0.01]), R_PAPER)
+    with pytest.raises(ValueError, match="P must be symmetric"):
+        cls(x0, P + np.triu(np.ones((3, 3)), 1), R_PAPER)
+    with pytest.raises(ValueError, match="Qx must be a finite 3x3"):
+        cls(x0, P, R_PAPER, Qx=np.eye(2))
+    with pytest.raises(ValueError, match="Qx must be symmetric positive semidefinite"):
+        cls(x0, P, R_PAPER, Qx=-np.eye(3))
+    cls(x0, P, R_PAPER, Qx=np.zeros((3, 3)))  # semidefinite Qx is allowed
+    f = cls(x0, P, R_PAPER)
+    for z in (math.nan, math.inf):
+        with pytest.raises(ValueError, match=r"update: z must be a finite bearing \[rad\]"):
+            f.update(z, np.zeros(2))
+    with pytest.raises(ValueError, match="z must be one bearing"):
+        f.update(np.zeros(2), 0.3)  # arguments swapped
+    with pytest.raises(ValueError, match=r"position must be a finite \(x, y\) pair"):
+        f.update(0.3, np.array([0.0, np.nan]))
+    with pytest.raises(ValueError, match=r"position must be a finite \(x, y\) pair"):
+        f.update(0.3, np.zeros(3))
+    # a rejected measurement leaves the filter untouched
+    np.testing.assert_array_equal(f.x, x0)
+    np.testing.assert_array_equal(f.P, P)

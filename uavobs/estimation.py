@@ -64,6 +64,35 @@ def chi2_band(dof: int, n_runs: int = 1, prob: float = 0.95) -> tuple[float, flo
     return float(lo), float(hi)
 
 
+def _is_spd(M: np.ndarray, semi: bool = False) -> bool:
+    """True when M is symmetric (to 1e-9 relative) and positive (semi)definite."""
+    scale = max(float(np.max(np.abs(M))), np.finfo(float).tiny)
+    if not np.allclose(M, M.T, rtol=0.0, atol=1e-9 * scale):
+        return False
+    if semi:
+        return bool(np.linalg.eigvalsh(0.5 * (M + M.T)).min() >= -1e-12 * scale)
+    try:
+        np.linalg.cholesky(0.5 * (M + M.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _check_measurement(name: str, z: float, position: np.ndarray) -> tuple[float, np.ndarray]:
+    """Return (z, position) as a float and a (2,) array, or raise naming the bad field."""
+    if np.ndim(z) != 0:
+        raise ValueError(f"{name}.update: z must be one bearing [rad], got shape {np.shape(z)}")
+    z = float(z)
+    if not np.isfinite(z):
+        raise ValueError(f"{name}.update: z must be a finite bearing [rad], got {z}")
+    p = np.asarray(position, dtype=float)
+    if p.shape != (2,) or not np.all(np.isfinite(p)):
+        raise ValueError(
+            f"{name}.update: position must be a finite (x, y) pair [m], got {np.array2string(p)}"
+        )
+    return z, p
+
+
 @dataclass
 class BiasEKF:
     """Extended Kalman filter for target position and constant bearing bias.
@@ -81,11 +110,18 @@ class BiasEKF:
     def __post_init__(self) -> None:
         self.x = np.array(self.x, dtype=float).reshape(3)
         self.P = np.array(self.P, dtype=float).reshape(3, 3)
+        name = type(self).__name__
         if not np.all(np.isfinite(self.x)) or not np.all(np.isfinite(self.P)):
-            raise ValueError("BiasEKF: x and P must be finite")
+            raise ValueError(f"{name}: x and P must be finite")
+        if not _is_spd(self.P):
+            raise ValueError(f"{name}: P must be symmetric positive definite (3x3)")
         if not (np.isfinite(self.R) and self.R > 0):
-            raise ValueError(f"BiasEKF: R must be a positive variance, got {self.R}")
+            raise ValueError(f"{name}: R must be a positive variance, got {self.R}")
         self.Qx = np.zeros((3, 3)) if self.Qx is None else np.array(self.Qx, dtype=float)
+        if self.Qx.shape != (3, 3) or not np.all(np.isfinite(self.Qx)):
+            raise ValueError(f"{name}: Qx must be a finite 3x3 matrix, got shape {self.Qx.shape}")
+        if not _is_spd(self.Qx, semi=True):
+            raise ValueError(f"{name}: Qx must be symmetric positive semidefinite")
         self.last_innovation = 0.0
         self.last_S = float("nan")
 
@@ -95,6 +131,7 @@ class BiasEKF:
 
     def update(self, z: float, position: np.ndarray) -> tuple[float, float]:
         """Fuse a bearing ``z`` [rad] taken at ``position`` [m]; returns (innovation, S)."""
+        z, position = _check_measurement(type(self).__name__, z, position)
         H = measurement_jacobian(self.x, position)
         y = wrap(z - measurement_function(self.x, position))
         PHt = self.P @ H
@@ -139,6 +176,7 @@ class BiasUKF(BiasEKF):
 
     def update(self, z: float, position: np.ndarray) -> tuple[float, float]:
         """Fuse a bearing ``z`` [rad] taken at ``position`` [m]; returns (innovation, Pzz)."""
+        z, position = _check_measurement(type(self).__name__, z, position)
         x, P = self.x, self.P
         n = len(x)
         try:
