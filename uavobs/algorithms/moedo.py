@@ -61,9 +61,11 @@ from pymoo.core.problem import Problem
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
+from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
+from uavobs.algorithms._checks import check_int
 from uavobs.algorithms._termination import iterations_from_termination, resolve_iterations
 
 VARIANTS = ("paper", "matlab")
@@ -228,17 +230,13 @@ class MOEDO(Algorithm):
         output=None,
         **kwargs,
     ) -> None:
-        if isinstance(pop_size, bool) or not isinstance(pop_size, (int, np.integer)):
-            raise TypeError(f"pop_size must be an int, got {type(pop_size).__name__}")
-        if pop_size < 2:
-            raise ValueError(f"pop_size must be >= 2, got {pop_size}")
+        check_int("pop_size", pop_size, 2)
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
-        if n_iter is not None:
-            if isinstance(n_iter, bool) or not isinstance(n_iter, (int, np.integer)):
-                raise TypeError(f"n_iter must be an int or None, got {type(n_iter).__name__}")
-            if n_iter < 1:
-                raise ValueError(f"n_iter must be >= 1, got {n_iter}")
+        check_int("n_iter", n_iter, 1, allow_none=True)
+        if n_iter is not None and kwargs.get("termination") is None:
+            # as NCMOWOA and MOPSO: an explicit Tp with no termination runs Tp iterations
+            kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
         super().__init__(output=output if output is not None else MultiObjectiveOutput(), **kwargs)
         self.pop_size = int(pop_size)
         self.variant = variant
@@ -339,6 +337,13 @@ class MOEDO(Algorithm):
             self.is_winner = np.isin(np.arange(len(infills)) + n_pop, idx)
             survivors = merged[idx]
             self.pop = survivors[_winner_order(survivors)]
+            n_new = len(self.pop) - len(self.memoryless)
+            if n_new > 0:
+                # an initial sampling with fewer than pop_size rows: the population grows to
+                # pop_size here, and each new slot starts as every slot did at initialisation
+                # (its memoryless row is its winner, and it counts as a winner)
+                self.memoryless = np.vstack([self.memoryless, self.pop.get("X")[-n_new:]])
+                self.is_winner = np.concatenate([self.is_winner, np.ones(n_new, dtype=bool)])
         else:
             self.pop = infills
             self.edo_archive = self.survival.do(

@@ -24,6 +24,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.optimum import filter_optimum
 
+from uavobs.algorithms._checks import check_int, check_real
 from uavobs.algorithms._termination import resolve_iterations
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
@@ -181,6 +182,8 @@ def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_c
       solutions are always in it; it also keeps trade-offs, so the swarm has more than one
       leader while it searches for the feasible region.
 
+    A solution with a non-finite objective or an undefined (NaN) violation never enters, so
+    the result is empty when no candidate has both.
     Solutions with identical (F, CV) are kept once (the last one, i.e. the newest when the
     candidates are ordered old → new), as the reference code replaces a repository member
     by an equal newcomer.
@@ -191,13 +194,16 @@ def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_c
         )
     F = np.asarray(F, dtype=float)
     CV = np.asarray(CV, dtype=float).reshape(-1)
-    feasible = CV <= 0.0
+    valid = np.all(np.isfinite(F), axis=1) & ~np.isnan(CV)
+    feasible = valid & (CV <= 0.0)
     if feasible.any():
         cand, G = np.flatnonzero(feasible), F
+    elif not valid.any():
+        return np.zeros(0, dtype=np.int64)
     elif infeasible == "min_cv":
-        cand, G = np.flatnonzero(CV == CV.min()), F
+        cand, G = np.flatnonzero(valid & (CV == CV[valid].min())), F
     else:
-        cand, G = np.arange(len(F)), np.column_stack([CV, F])
+        cand, G = np.flatnonzero(valid), np.column_stack([CV, F])
     front = cand[NonDominatedSorting().do(G[cand], only_non_dominated_front=True)]
     # drop duplicates, keeping the newest copy
     rows = np.column_stack([F[front], CV[front]])
@@ -217,7 +223,9 @@ def pbest_replace(
     Feasibility first: a feasible position beats an infeasible one, and between two
     infeasible ones the smaller CV wins. Otherwise (both feasible, or equal CV) Pareto
     dominance decides; if neither dominates the other one of the two is kept at random
-    (probability 1/2 each, a coin drawn for every particle).
+    (probability 1/2 each, a coin drawn for every particle). A position with a non-finite
+    objective or a NaN violation never replaces a personal best, and such a personal best is
+    replaced by any position that has neither.
     """
     CV_new = np.asarray(CV_new, dtype=float).reshape(-1)
     CV_pbest = np.asarray(CV_pbest, dtype=float).reshape(-1)
@@ -229,7 +237,10 @@ def pbest_replace(
     by_violation = np.where(
         feas_new != feas_pb, feas_new, np.where(CV_new == CV_pbest, by_dominance, CV_new < CV_pbest)
     )
-    return np.where(feas_new & feas_pb, by_dominance, by_violation)
+    rule = np.where(feas_new & feas_pb, by_dominance, by_violation)
+    valid_new = np.all(np.isfinite(F_new), axis=1) & ~np.isnan(CV_new)
+    valid_pb = np.all(np.isfinite(F_pbest), axis=1) & ~np.isnan(CV_pbest)
+    return np.where(valid_new & valid_pb, rule, valid_new)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -394,21 +405,19 @@ class MOPSO(Algorithm):
         output: Any = None,
         **kwargs: Any,
     ) -> None:
-        if int(pop_size) < 1:
-            raise ValueError(f"pop_size must be >= 1, got {pop_size}")
-        if int(n_divisions) < 2:
-            raise ValueError(f"n_divisions must be >= 2, got {n_divisions}")
-        if not 0.0 <= float(mutation_rate) <= 1.0:
-            raise ValueError(f"mutation_rate must be in [0, 1], got {mutation_rate}")
-        if repository_size is not None and int(repository_size) < 1:
-            raise ValueError(f"repository_size must be >= 1 or None, got {repository_size}")
+        check_int("pop_size", pop_size, 1)
+        check_real("w", w, 0.0, 1.0)
+        check_real("c1", c1, 0.0)
+        check_real("c2", c2, 0.0)
+        check_int("n_divisions", n_divisions, 2)
+        check_real("mutation_rate", mutation_rate, 0.0, 1.0)
+        check_int("repository_size", repository_size, 1, allow_none=True)
         if infeasible_repository not in INFEASIBLE_REPOSITORY_RULES:
             raise ValueError(
                 f"infeasible_repository must be one of {INFEASIBLE_REPOSITORY_RULES}, "
                 f"got {infeasible_repository!r}"
             )
-        if n_iter is not None and int(n_iter) < 1:
-            raise ValueError(f"n_iter must be >= 1 or None, got {n_iter}")
+        check_int("n_iter", n_iter, 1, allow_none=True)
         if bound_handling not in BOUND_HANDLING_RULES:
             raise ValueError(
                 f"bound_handling must be one of {BOUND_HANDLING_RULES}, got {bound_handling!r}"
@@ -474,7 +483,10 @@ class MOPSO(Algorithm):
         rng = self.random_state
         X, V = self.pop.get("X"), np.array(self.pop.get("V"), dtype=float)
         P = self.pbest.get("X")
-        L = self.repository.get("X")[select_leaders(self.repository_labels, len(X), rng)]
+        if len(self.repository) > 0:
+            L = self.repository.get("X")[select_leaders(self.repository_labels, len(X), rng)]
+        else:
+            L = P  # empty repository (every evaluation so far NaN): no social pull
         r1, r2 = rng.random(X.shape), rng.random(X.shape)
         V = self.w * V + self.c1 * r1 * (P - X) + self.c2 * r2 * (L - X)
         X, V = enforce_bounds(X + V, V, self.xl, self.xu, self.bound_handling)
@@ -508,6 +520,13 @@ class MOPSO(Algorithm):
         F, CV = merged.get("F", "CV")
         CV = CV.reshape(-1)
         keep = feasible_first_front(F, CV, self.infeasible_repository)
+        if len(keep) == 0:
+            # nothing evaluated so far has finite objectives and a defined violation
+            self.repository = Population.empty()
+            self.repository_labels = np.zeros(0, dtype=np.int64)
+            self.grid_lower = self.grid_width = None
+            self._repository_feasible = False
+            return
         repository, F = merged[keep], F[keep]
         feasible = bool(CV[keep[0]] <= 0.0)
         recompute = self.grid_lower is None or feasible != self._repository_feasible
@@ -532,6 +551,6 @@ class MOPSO(Algorithm):
         elif self._repository_feasible:
             self.opt = self.repository
         else:
-            # nothing feasible yet: the least-violating members (all of a "min_cv" repository)
-            F, CV = self.repository.get("F", "CV")
-            self.opt = self.repository[feasible_first_front(F, CV, "min_cv")]
+            # nothing feasible yet: one least-violating member, as NSGA-II reports (pymoo's
+            # Algorithm.result reads X, F, G and CV from opt, so opt must be that one point)
+            self.opt = filter_optimum(self.repository, least_infeasible=True)

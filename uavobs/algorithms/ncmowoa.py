@@ -40,6 +40,7 @@ from pymoo.util.display.output import Output
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
+from uavobs.algorithms._checks import check_int, check_real
 from uavobs.algorithms._termination import iterations_from_termination, resolve_iterations
 
 __all__ = [
@@ -296,15 +297,24 @@ def archive_rank(
     return opt, X[best].mean(axis=0)
 
 
-def _check_options(pop_size: int, n_leaders: int, infeasible_leader: str) -> None:
+#: pymoo's crowding metrics by name (``get_crowding_function``); a callable is also accepted.
+CROWDING_FUNCTIONS = ("cd", "pcd", "pruning-cd", "ce", "mnn", "2nn")
+
+
+def _check_options(
+    pop_size: int, n_leaders: int, infeasible_leader: str, spiral_q: float, crowding_func: str
+) -> None:
     """Validate the options the pymoo class and the array engine share."""
-    if int(pop_size) < 1:
-        raise ValueError(f"pop_size must be >= 1, got {pop_size}")
-    if int(n_leaders) < 1:
-        raise ValueError(f"n_leaders must be >= 1, got {n_leaders}")
+    check_int("pop_size", pop_size, 1)
+    check_int("n_leaders", n_leaders, 1)
+    check_real("spiral_q", spiral_q, 0.0, low_open=True)
     if infeasible_leader not in ("front", "least_violation"):
         raise ValueError(
             f"infeasible_leader must be 'front' or 'least_violation', got {infeasible_leader!r}"
+        )
+    if isinstance(crowding_func, str) and crowding_func not in CROWDING_FUNCTIONS:
+        raise ValueError(
+            f"crowding_func: must be one of {', '.join(CROWDING_FUNCTIONS)}, got {crowding_func!r}"
         )
 
 
@@ -372,9 +382,8 @@ class NCMOWOA(Algorithm):
             output: pymoo display output.
             **kwargs: passed to ``pymoo.core.algorithm.Algorithm``.
         """
-        if n_iter is not None and int(n_iter) < 1:
-            raise ValueError(f"n_iter must be >= 1 or None, got {n_iter}")
-        _check_options(pop_size, n_leaders, infeasible_leader)
+        check_int("n_iter", n_iter, 1, allow_none=True)
+        _check_options(pop_size, n_leaders, infeasible_leader, spiral_q, crowding_func)
         if n_iter is not None and kwargs.get("termination") is None:
             kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
 
@@ -601,9 +610,8 @@ def ncmowoa_arrays(
     ``problem.evaluate`` (e.g. a vectorised model called directly); it must return the
     values ``problem.evaluate`` would. Uses ``pop_size * (n_iter + 1)`` evaluations.
     """
-    if int(n_iter) < 0:
-        raise ValueError(f"n_iter must be >= 0, got {n_iter}")
-    _check_options(pop_size, n_leaders, infeasible_leader)
+    check_int("n_iter", n_iter, 0)
+    _check_options(pop_size, n_leaders, infeasible_leader, spiral_q, crowding_func)
     pop_size, n_iter, n_leaders = int(pop_size), int(n_iter), int(n_leaders)
     rs = np.random.default_rng(seed)
     nds = NonDominatedSorting()

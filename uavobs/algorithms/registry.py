@@ -12,6 +12,8 @@ from typing import Any
 
 from pymoo.core.algorithm import Algorithm
 
+from uavobs.algorithms._checks import check_int
+
 __all__ = [
     "ALGORITHMS",
     "PAPER_ALGORITHMS",
@@ -60,17 +62,17 @@ def _nsga2(pop_size: int, **kw: Any) -> Algorithm:
 def _nsga3(pop_size: int, **kw: Any) -> Algorithm:
     from pymoo.algorithms.moo.nsga3 import NSGA3
     from pymoo.operators.mutation.pm import PM
-    from pymoo.util.ref_dirs import get_reference_directions
+
+    from uavobs.algorithms._nsga3 import RegistryNSGA3, reference_directions
 
     n_dirs = kw.pop("n_ref_dirs", 50)
-    n_obj = kw.pop("n_obj", 2)
-    if "ref_dirs" not in kw:
-        if n_obj == 2:
-            kw["ref_dirs"] = get_reference_directions("das-dennis", 2, n_partitions=n_dirs - 1)
-        else:
-            kw["ref_dirs"] = get_reference_directions("energy", n_obj, n_dirs, seed=1)
+    n_obj = kw.pop("n_obj", None)
     kw.setdefault("mutation", PM(prob=1.0, prob_var=0.1, eta=20))  # Table 4: mutation 0.1
-    return NSGA3(pop_size=pop_size, **kw)
+    if "ref_dirs" in kw or n_obj is not None:
+        kw.setdefault("ref_dirs", reference_directions(2 if n_obj is None else n_obj, n_dirs))
+        return NSGA3(pop_size=pop_size, **kw)
+    # directions for the problem's own number of objectives, chosen at setup
+    return RegistryNSGA3(n_ref_dirs=n_dirs, pop_size=pop_size, **kw)
 
 
 class _AlgorithmRandomTruncation:
@@ -127,9 +129,8 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     """
     if not isinstance(name, str) or name.lower() not in ALGORITHMS:
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
-    if not (isinstance(pop_size, int) and pop_size >= 4):
-        raise ValueError(f"pop_size: must be an integer >= 4, got {pop_size!r}")
-    return ALGORITHMS[name.lower()](pop_size, **overrides)
+    check_int("pop_size", pop_size, 4)
+    return ALGORITHMS[name.lower()](int(pop_size), **overrides)
 
 
 def default_termination(n_iter: int = DEFAULT_N_ITER) -> tuple[str, int]:

@@ -1,0 +1,39 @@
+"""pymoo's NSGA-III whose reference directions follow the problem's number of objectives."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pymoo.algorithms.moo.nsga3 import NSGA3, ReferenceDirectionSurvival
+from pymoo.core.problem import Problem
+from pymoo.util.ref_dirs import get_reference_directions
+
+__all__ = ["RegistryNSGA3", "reference_directions"]
+
+
+def reference_directions(n_obj: int, n_dirs: int) -> np.ndarray:
+    """``n_dirs`` directions: Das-Dennis for 2 objectives (Table 4), Riesz energy above."""
+    if n_obj == 2:
+        return get_reference_directions("das-dennis", 2, n_partitions=n_dirs - 1)
+    return get_reference_directions("energy", n_obj, n_dirs, seed=1)
+
+
+class RegistryNSGA3(NSGA3):
+    """NSGA-III built before the problem is known (``get_algorithm("nsga3")``).
+
+    It starts with the 2-objective directions of the paper's step problems; at setup, on a
+    problem with another number of objectives, it draws ``n_ref_dirs`` directions for that
+    number instead (and the matching survival), so ``minimize(problem,
+    get_algorithm("nsga3"), ...)`` runs on any problem. Nothing else differs from NSGA3.
+    """
+
+    def __init__(self, n_ref_dirs: int = 50, **kwargs: Any) -> None:
+        self.n_ref_dirs = int(n_ref_dirs)
+        super().__init__(ref_dirs=reference_directions(2, self.n_ref_dirs), **kwargs)
+
+    def _setup(self, problem: Problem, **kwargs: Any) -> None:
+        if self.ref_dirs.shape[1] != problem.n_obj:
+            self.ref_dirs = reference_directions(problem.n_obj, self.n_ref_dirs)
+            self.survival = ReferenceDirectionSurvival(self.ref_dirs)
+        super()._setup(problem, **kwargs)
