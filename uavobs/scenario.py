@@ -17,7 +17,10 @@ import numpy as np
 
 from uavobs._io import atomic_write_text
 
-__all__ = ["Scenario", "ANGLE_FIELDS"]
+__all__ = ["Scenario", "ANGLE_FIELDS", "MAX_STEPS"]
+
+MAX_STEPS = 1_000_000
+"""Largest number of closed-loop steps round(duration / dt) a scenario may ask for."""
 
 # Field -> which components are angles in TOML (degrees there, radians inside).
 # "all" means every component; an int tuple lists the angular components; for
@@ -44,19 +47,31 @@ def _check_real(
     lo_open: bool = False,
     hi_open: bool = False,
     rng: str = "",
+    angle: bool = False,
 ) -> float:
+    """Check a real field; ``angle``: the value is in radians and ``rng`` in degrees, so a
+    rejected value is shown in both units."""
     if not _is_number(v):
         raise TypeError(
             f"{name}: expected a number{rng and ' in ' + rng}, got {type(v).__name__} {v!r}"
         )
-    v = float(v)
+    try:
+        v = float(v)
+    except OverflowError:  # an int too large for a float
+        raise ValueError(f"{name}: must be finite{rng and ' and in ' + rng}, got {v}") from None
+    shown = _show_angle(v) if angle else f"{v}"
     if not math.isfinite(v):
         raise ValueError(f"{name}: must be finite{rng and ' and in ' + rng}, got {v}")
     if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise ValueError(f"{name}: must be in {rng}, got {v}")
+        raise ValueError(f"{name}: must be in {rng}, got {shown}")
     if hi is not None and (v > hi or (hi_open and v == hi)):
-        raise ValueError(f"{name}: must be in {rng}, got {v}")
+        raise ValueError(f"{name}: must be in {rng}, got {shown}")
     return v
+
+
+def _show_angle(v: float) -> str:
+    """An angle given in radians, as the user may have written it in either unit."""
+    return f"{math.degrees(v):.6g} deg (= {v:.6g} rad)"
 
 
 def _check_int(name: str, v: Any, lo: int, hi: int) -> int:
@@ -145,6 +160,11 @@ class Scenario:
         )
         if self.duration < self.dt:
             raise ValueError(f"duration: must be >= dt ({self.dt}), got {self.duration}")
+        if self.duration / self.dt > MAX_STEPS:
+            raise ValueError(
+                f"duration / dt: at most {MAX_STEPS:,} steps, got duration {self.duration} s "
+                f"/ dt {self.dt} s = {self.duration / self.dt:.3g}"
+            )
         pn = _check_vec("process_noise_std", self.process_noise_std, 2)
         set_(
             "process_noise_std",
@@ -172,9 +192,15 @@ class Scenario:
                     -4 * math.pi,
                     4 * math.pi,
                     rng="[-720, 720] deg",
+                    angle=True,
                 ),
             )
-        set_("bias", _check_real("bias", self.bias, -math.pi / 2, math.pi / 2, rng="[-90, 90] deg"))
+        set_(
+            "bias",
+            _check_real(
+                "bias", self.bias, -math.pi / 2, math.pi / 2, rng="[-90, 90] deg", angle=True
+            ),
+        )
         sb = _check_vec("speed_bounds", self.speed_bounds, 2)
         sb = tuple(
             _check_real(f"speed_bounds[{i}]", v, 0, 1e4, rng="[0, 1e4] m/s")
@@ -186,12 +212,20 @@ class Scenario:
         tb = _check_vec("turn_rate_bounds", self.turn_rate_bounds, 2)
         tb = tuple(
             _check_real(
-                f"turn_rate_bounds[{i}]", v, -2 * math.pi, 2 * math.pi, rng="[-360, 360] deg/s"
+                f"turn_rate_bounds[{i}]",
+                v,
+                -2 * math.pi,
+                2 * math.pi,
+                rng="[-360, 360] deg/s",
+                angle=True,
             )
             for i, v in enumerate(tb)
         )
         if not tb[0] < tb[1]:
-            raise ValueError(f"turn_rate_bounds: lower bound must be < upper bound, got {tb}")
+            raise ValueError(
+                "turn_rate_bounds: lower bound must be < upper bound, got "
+                f"({_show_angle(tb[0])}, {_show_angle(tb[1])})"
+            )
         set_("turn_rate_bounds", tb)
         set_(
             "bearing_noise_std",
@@ -202,6 +236,7 @@ class Scenario:
                 math.radians(30),
                 lo_open=True,
                 rng="(0, 30] deg",
+                angle=True,
             ),
         )
         es = _check_vec("estimate_start", self.estimate_start, 3)
@@ -211,7 +246,12 @@ class Scenario:
                 _check_real("estimate_start[0]", es[0], -1e7, 1e7, rng="[-1e7, 1e7] m"),
                 _check_real("estimate_start[1]", es[1], -1e7, 1e7, rng="[-1e7, 1e7] m"),
                 _check_real(
-                    "estimate_start[2]", es[2], -math.pi / 2, math.pi / 2, rng="[-90, 90] deg"
+                    "estimate_start[2]",
+                    es[2],
+                    -math.pi / 2,
+                    math.pi / 2,
+                    rng="[-90, 90] deg",
+                    angle=True,
                 ),
             ),
         )
@@ -324,7 +364,7 @@ class Scenario:
             if isinstance(v, tuple):
                 v = list(v)
             if degrees:
-                v = _convert(f.name, v, math.degrees)
+                v = _convert(f.name, v, _degrees_exact)
             out[f.name] = v
         return out
 
@@ -345,6 +385,10 @@ class Scenario:
             )
         kwargs: dict[str, Any] = {}
         for k, v in data.items():
+            if isinstance(v, np.ndarray):
+                v = v.tolist()
+            if isinstance(v, tuple):
+                v = list(v)
             if isinstance(v, list):
                 if not all(_is_number(e) for e in v):
                     raise TypeError(f"{k}: expected a list of numbers, got {v!r}")
@@ -365,6 +409,10 @@ class Scenario:
                 data = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"scenario file {os.fspath(path)}: invalid TOML: {exc}") from None
+        except UnicodeDecodeError as exc:
+            raise ValueError(
+                f"scenario file {os.fspath(path)}: not UTF-8 text (byte {exc.start})"
+            ) from None
         except OSError as exc:
             raise ValueError(
                 f"scenario file {os.fspath(path)}: cannot read: {exc.strerror}"
@@ -377,7 +425,13 @@ class Scenario:
             raise ValueError(str(exc)) from None
 
     def to_toml(self, path: str | os.PathLike | None = None) -> str:
-        """TOML text of this scenario (angles in degrees); written atomically if ``path``."""
+        """TOML text of this scenario (angles in degrees); written atomically if ``path``.
+
+        ``from_toml`` of the file gives this scenario back exactly where a degree value
+        converts back to the radian value bit for bit (the paper's values, and about 91 % of
+        arbitrary angles); otherwise the angle read back differs by one or two ulps (at most
+        4e-16 relative), since not every float is the radian image of a float degree value.
+        """
         lines = ["# uavobs scenario; angles in degrees, lengths in metres, times in seconds"]
         for k, v in self.to_dict(degrees=True).items():
             if isinstance(v, list):
@@ -394,6 +448,24 @@ def _fmt(v: Any) -> str:
     if isinstance(v, int) and not isinstance(v, bool):
         return str(v)
     return repr(float(v))
+
+
+def _degrees_exact(v: float) -> float:
+    """degrees(v), moved by at most a few ulps so that radians() of it gives v back exactly.
+
+    Degrees and radians do not convert exactly in floating point, so a scenario written to
+    TOML and read again would differ by an ulp; the nearest degree value that converts back
+    is written instead (the plain conversion when none within 8 ulps does).
+    """
+    d = math.degrees(v)
+    down = up = d
+    for _ in range(8):
+        if math.radians(down) == v:
+            return down
+        if math.radians(up) == v:
+            return up
+        down, up = math.nextafter(down, -math.inf), math.nextafter(up, math.inf)
+    return d
 
 
 def _convert(name: str, v: Any, fn) -> Any:
@@ -413,6 +485,21 @@ def _convert(name: str, v: Any, fn) -> Any:
         v = list(v)
         for i in _VARIANCE_ANGLE_FIELDS[name]:
             if i < len(v) and _is_number(v[i]):
-                v[i] = fn(fn(v[i]))  # variance: the factor applies twice
+                v[i] = _variance(v[i], fn)  # variance: the factor applies twice
         return v
     return v
+
+
+def _variance(v: float, fn) -> float:
+    """A variance's conversion (the factor twice); to degrees², exact back as `_degrees_exact`."""
+    if fn is not _degrees_exact:
+        return fn(fn(v))
+    d = math.degrees(math.degrees(v))
+    down = up = d
+    for _ in range(8):
+        if math.radians(math.radians(down)) == v:
+            return down
+        if math.radians(math.radians(up)) == v:
+            return up
+        down, up = math.nextafter(down, -math.inf), math.nextafter(up, math.inf)
+    return d
