@@ -90,8 +90,9 @@ def cell_path(out_dir: str | os.PathLike, cell: Cell) -> str:
 
 
 def _done(out_dir: str, cell: Cell) -> bool:
-    base = cell_path(out_dir, cell)
-    return os.path.exists(base + ".json") and os.path.exists(base + ".npz")
+    from uavobs.simulation import Run
+
+    return Run.is_complete(cell_path(out_dir, cell))
 
 
 def run_cell(cell: Cell, out_dir: str) -> str:
@@ -128,7 +129,11 @@ def run_sweep(
         if scheduler is not None:
             from dask.distributed import Client, as_completed
 
-            with Client(scheduler) as client:
+            try:
+                client = Client(scheduler)
+            except (OSError, TimeoutError) as exc:
+                raise ValueError(f"scheduler: cannot connect to {scheduler!r} ({exc})") from None
+            with client:
                 futures = client.map(run_cell, todo, out_dir=out_dir, pure=False)
                 for fut in as_completed(futures):
                     fut.result()

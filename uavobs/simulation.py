@@ -9,11 +9,13 @@ the planner does not change the noise the UAV meets.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
 import os
 import time
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,7 +28,7 @@ from uavobs.estimation import BiasEKF, BiasUKF, nees
 from uavobs.metrics import itae
 from uavobs.planners import Planner, StepState
 from uavobs.scenario import Scenario
-from uavobs.sensing import measure_bearing
+from uavobs.sensing import measure_bearing, wrap
 
 __all__ = ["simulate", "Run", "RUN_FORMAT", "streams"]
 
@@ -44,7 +46,7 @@ ARRAYS: dict[str, tuple[str, str]] = {
     "estimates": ("EKF estimates [x_T1, x_T2, b]", "m, m, rad"),
     "covariances": ("EKF covariances", "m², rad²"),
     "localization_error": ("||x-hat_T - x_T||", "m"),
-    "bias_error": ("|b-hat - b|", "rad"),
+    "bias_error": ("|wrap(b-hat - b)|", "rad"),
     "nees": ("normalised estimation error squared", "-"),
     "controls": ("chosen controls u_k = (V, turn rate)", "m/s, rad/s"),
     "measurements": ("bearing Z_{k+1} after step k", "rad"),
@@ -145,32 +147,32 @@ class Run:
         """Write ``path.json`` (metadata) and ``path.npz`` (arrays), each atomically.
 
         No pickle: the arrays are plain numeric and ``load`` reads them with
-        ``allow_pickle=False``. The .npz is written first, so a complete .json always has
-        its arrays beside it. Returns the two paths.
+        ``allow_pickle=False``. Both files are built in memory before either is written (so
+        a value that cannot be written changes nothing on disk), the .npz is written first,
+        and the .json records the SHA-256 of the .npz, so ``load`` recognises a .json whose
+        arrays were replaced by another save. Returns the two paths.
         """
-        base = os.fspath(path)
-        for suffix in (".json", ".npz"):
-            if base.endswith(suffix):
-                base = base[: -len(suffix)]
+        base = _run_base(path)
         buf = io.BytesIO()
         np.savez_compressed(buf, **self.arrays)
-        atomic_write_bytes(base + ".npz", buf.getvalue())
-        atomic_write_text(base + ".json", json.dumps(self._json(), indent=1, sort_keys=True))
+        data = buf.getvalue()
+        doc = self._json()
+        doc["npz_sha256"] = hashlib.sha256(data).hexdigest()
+        text = json.dumps(doc, indent=1, sort_keys=True, default=_json_value)
+        atomic_write_bytes(base + ".npz", data)
+        atomic_write_text(base + ".json", text)
         return base + ".json", base + ".npz"
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Run:
         """Read a run written by ``save`` (give the base path or either file)."""
-        base = os.fspath(path)
-        for suffix in (".json", ".npz"):
-            if base.endswith(suffix):
-                base = base[: -len(suffix)]
-        with open(base + ".json", encoding="utf-8") as fh:
-            meta = json.load(fh)
-        if meta.get("format") != RUN_FORMAT:
-            raise ValueError(f"{base}.json: not a uavobs run (format {meta.get('format')!r})")
-        with np.load(base + ".npz", allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+        base = _run_base(path)
+        meta, data = _read_run_files(base)
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except (ValueError, OSError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"{base}.npz: not readable as a uavobs run ({exc})") from None
         sc = Scenario.from_dict(meta["scenario"], degrees=False)
         return cls(
             scenario=sc,
@@ -179,6 +181,15 @@ class Run:
             arrays=arrays,
             meta=meta.get("meta", {}),
         )
+
+    @staticmethod
+    def is_complete(path: str | os.PathLike) -> bool:
+        """True when ``path.json`` and ``path.npz`` exist and belong to the same save."""
+        try:
+            _read_run_files(_run_base(path))
+        except (OSError, ValueError):
+            return False
+        return True
 
     def to_frame(self):
         """A pandas DataFrame with one row per executed step k = 1..K (state after step k)."""
@@ -209,6 +220,47 @@ class Run:
                 "step_time": a["step_time"],
             }
         )
+
+
+def _run_base(path: str | os.PathLike) -> str:
+    """The base path of a run's two files (``x``, ``x.json`` or ``x.npz`` -> ``x``)."""
+    base = os.fspath(path)
+    for suffix in (".json", ".npz"):
+        if base.endswith(suffix):
+            base = base[: -len(suffix)]
+    if not os.path.basename(base):
+        raise ValueError(f"path: must name the run's files (a base name), got {os.fspath(path)!r}")
+    return base
+
+
+def _read_run_files(base: str) -> tuple[dict[str, Any], bytes]:
+    """Read and check ``base.json`` and the bytes of ``base.npz``; ValueError if they differ."""
+    try:
+        with open(base + ".json", encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{base}.json: not readable as a uavobs run ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != RUN_FORMAT:
+        found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise ValueError(f"{base}.json: not a uavobs run (format {found!r})")
+    with open(base + ".npz", "rb") as fh:
+        data = fh.read()
+    digest = meta.get("npz_sha256")  # absent in runs saved before it was recorded
+    if digest is not None and hashlib.sha256(data).hexdigest() != digest:
+        raise ValueError(
+            f"{base}.npz does not belong to {base}.json (their save was interrupted or "
+            "another save replaced one of them)"
+        )
+    return meta, data
+
+
+def _json_value(obj: Any) -> Any:
+    """JSON form of numpy scalars and arrays in a run's metadata."""
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"Run.save: {type(obj).__name__} value {obj!r} cannot be written to JSON")
 
 
 def simulate(
@@ -295,6 +347,8 @@ def simulate(
         if progress is not None:
             progress(k + 1, K)
     err = est - x_true
+    # the bias enters only through a bearing, so its error is an angle difference: wrapped
+    err[:, 2] = wrap(err[:, 2])
     arrays = {
         "time": scenario.dt * np.arange(K + 1),
         "positions": pos,
