@@ -7,6 +7,7 @@ import csv
 import io
 import math
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -82,6 +83,29 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_float(name: str, text: str, lo: float, hi: float, lo_open: bool = False) -> float:
+    values = _float_list(name, text, lo, hi, lo_open)
+    if len(values) != 1:
+        raise UsageError(
+            f"{name}: expected one number in {'(' if lo_open else '['}{lo:g}, {hi:g}], "
+            f"got {len(values)} values"
+        )
+    return values[0]
+
+
+def _out_dir(path: str) -> str:
+    """Create the output folder (or check it) before any work, so a bad --out costs nothing."""
+    if not path.strip():
+        raise UsageError("--out: must be a folder path, got ''")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out: cannot create folder {path!r}: {exc.strerror}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"--out: folder {path!r} is not writable")
+    return path
+
+
 def _int(name: str, text: str, lo: int, hi: int) -> int:
     try:
         v = int(text)
@@ -101,12 +125,13 @@ def _cmd_map(a: argparse.Namespace) -> int:
     from uavobs.plots import plot_observability_maps
 
     stds = _float_list("--process-std", a.process_std, 0.0, 100.0)
-    (bstd,) = _float_list("--bearing-std", a.bearing_std, 0.0, 30.0, lo_open=True)
-    (res,) = _float_list("--resolution", a.resolution, 0.1, 45.0)
+    bstd = _one_float("--bearing-std", a.bearing_std, 0.0, 30.0, lo_open=True)
+    res = _one_float("--resolution", a.resolution, 0.1, 45.0)
     m = _int("--samples", a.samples, 2, 2000)
     seed = _int("--seed", a.seed, 0, 2**63 - 1)
     if len(stds) > 8:
         raise UsageError(f"--process-std: at most 8 values, got {len(stds)}")
+    _out_dir(a.out)
     maps = []
     bar = tqdm(total=None, desc="map", unit="cell", disable=a.quiet or not sys.stderr.isatty())
     for s in stds:
@@ -128,7 +153,6 @@ def _cmd_map(a: argparse.Namespace) -> int:
             )
         )
     bar.close()
-    os.makedirs(a.out, exist_ok=True)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["x", "y", "J", "process_std", "bearing_std"])
@@ -201,11 +225,13 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     from uavobs.simulation import FILTERS, simulate
 
     seed = _int("--seed", a.seed, 0, 2**63 - 1)
+    a.filter, a.model, a.algorithm = a.filter.lower(), a.model.lower(), a.algorithm.lower()
     if a.filter not in FILTERS:
         raise UsageError(f"--filter: must be {' or '.join(FILTERS)}, got {a.filter!r}")
     sc = _load_scenario(a.scenario)
     steps = None if a.steps is None else _int("--steps", a.steps, 1, 1_000_000)
     planner = _planner(a.model, a.algorithm)
+    _out_dir(a.out)
     total = steps or sc.n_steps
     bar = tqdm(
         total=total,
@@ -222,7 +248,6 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         filter=a.filter,
     )
     bar.close()
-    os.makedirs(a.out, exist_ok=True)
     suffix = "" if a.filter == "ekf" else f"_{a.filter}"
     base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
     run.save(base)
@@ -261,10 +286,11 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
 
     seeds = _int("--seeds", a.seeds, 1, 1000)
     jobs = _int("--jobs", a.jobs, 1, 256)
-    if a.scheduler is not None and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
+    if a.scheduler is not None and not re.fullmatch(r"(tcp|tls|inproc)://[^\s/]+", a.scheduler):
         raise UsageError(
             f"--scheduler: expected an address like tcp://host:port, got {a.scheduler!r}"
         )
+    _out_dir(a.out)
     show = not a.quiet and sys.stderr.isatty()
     bar = tqdm(total=None, desc="runs", unit="run", disable=not show)
 
@@ -309,6 +335,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ValueError) as exc:  # bad input; anything else is a bug: traceback
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the machine, not the input: a full disk, a vanished folder
+        print(f"uavobs: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("uavobs: interrupted", file=sys.stderr)
         return 130

@@ -519,8 +519,9 @@ def observability_map(
     if not (x1 > x0 and y1 > y0):
         raise ValueError(f"extent: need x0 < x1 and y0 < y1, got {extent!r}")
     rng = np.random.default_rng(0) if rng is None else rng
-    xs = np.arange(x0, x1 + 0.5 * resolution, resolution)
-    ys = np.arange(y0, y1 + 0.5 * resolution, resolution)
+    # cells x0 + i * resolution up to x1 (inclusive within rounding), never beyond the extent
+    xs = x0 + resolution * np.arange(math.floor((x1 - x0) / resolution + 1e-9) + 1)
+    ys = y0 + resolution * np.arange(math.floor((y1 - y0) / resolution + 1e-9) + 1)
     gx, gy = np.meshgrid(xs, ys)
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     obs = MMDObservability(

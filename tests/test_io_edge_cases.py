@@ -1,0 +1,214 @@
+"""Files and command-line values a careless or unlucky user produces: an unusable --out, a
+save interrupted between its two files, a scenario that asks for too many steps, angles
+shown in the unit the user wrote, file permissions."""
+
+import dataclasses
+import json
+import math
+import os
+import stat
+
+import numpy as np
+import pytest
+
+from uavobs import Scenario
+from uavobs._io import atomic_write_text
+from uavobs.cli import main
+from uavobs.experiments import cells_for, run_sweep
+from uavobs.planners import GridPlanner
+from uavobs.simulation import Run, simulate
+
+
+@pytest.fixture(scope="module")
+def two_runs():
+    sc = Scenario.paper()
+    planner = GridPlanner(objective="separation", n=7)
+    return simulate(sc, planner, seed=0, steps=2), simulate(sc, planner, seed=1, steps=3)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--steps", "1", "--quiet", "--out", "{file}"],
+        ["simulate", "--steps", "1", "--quiet", "--out", "{file}/sub"],
+        ["map", "--resolution", "45", "--quiet", "--out", "{file}"],
+        ["reproduce", "--seeds", "1", "--quick", "--quiet", "--out", "{file}"],
+    ],
+)
+def test_unusable_out_folder_is_one_line_before_any_work(tmp_path, capsys, argv):
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    argv = [a.replace("{file}", str(blocker)) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out: cannot create folder" in err
+    assert "Traceback" not in err
+
+
+def test_empty_out_and_bad_scheduler_and_lists(capsys):
+    cases = [
+        (["simulate", "--steps", "1", "--out", ""], "--out: must be a folder path"),
+        (["reproduce", "--scheduler", "tcp://"], "--scheduler: expected an address"),
+        (["map", "--bearing-std", "1,2"], "--bearing-std: expected one number in (0, 30]"),
+        (["map", "--resolution", "1,2"], "--resolution: expected one number in [0.1, 45]"),
+    ]
+    for argv, msg in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and msg in err, err
+
+
+def test_unreachable_scheduler_is_a_named_error(tmp_path, monkeypatch):
+    import distributed
+
+    def refuse(address, *args, **kwargs):
+        raise OSError(f"Timed out trying to connect to {address} after 30 s")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+    cells = cells_for({"paper": Scenario.paper()}, {"g": {"kind": "grid", "n": 5}}, [0], steps=1)
+    with pytest.raises(ValueError, match=r"scheduler: cannot connect to 'tcp://127.0.0.1:1'"):
+        run_sweep(cells, tmp_path, scheduler="tcp://127.0.0.1:1")
+
+
+def test_option_case_does_not_leak_into_file_names(tmp_path, capsys):
+    out = tmp_path / "o"
+    argv = ["simulate", "--model", "MOO2", "--algorithm", "Grid", "--filter", "EKF"]
+    assert main([*argv, "--steps", "1", "--quiet", "--out", str(out)]) == 0
+    assert (out / "run_moo2_grid_seed0.json").exists()
+
+
+def test_save_builds_everything_before_writing(tmp_path, two_runs):
+    a, b = two_runs
+    base = tmp_path / "r"
+    a.save(base)
+    before = {p: (base.with_suffix(p)).read_bytes() for p in (".json", ".npz")}
+    bad = dataclasses.replace(b, meta={**b.meta, "note": object()})
+    with pytest.raises(TypeError, match="cannot be written to JSON"):
+        bad.save(base)
+    assert {p: (base.with_suffix(p)).read_bytes() for p in (".json", ".npz")} == before
+    # numpy values in the metadata are written as plain numbers
+    ok = dataclasses.replace(b, meta={**b.meta, "count": np.int64(3), "w": np.float32(0.5)})
+    ok.save(base)
+    assert Run.load(base).meta["count"] == 3 and Run.load(base).meta["w"] == 0.5
+
+
+def test_load_rejects_a_json_npz_pair_from_different_saves(tmp_path, two_runs):
+    a, b = two_runs
+    a.save(tmp_path / "a")
+    b.save(tmp_path / "b")
+    assert Run.is_complete(tmp_path / "a")
+    os.replace(tmp_path / "b.npz", tmp_path / "a.npz")  # as if a save died between its files
+    with pytest.raises(ValueError, match=r"a\.npz does not belong to .*a\.json"):
+        Run.load(tmp_path / "a")
+    assert not Run.is_complete(tmp_path / "a") and not Run.is_complete(tmp_path / "b")
+
+
+def test_load_names_the_damaged_file(tmp_path, two_runs):
+    a, _ = two_runs
+    a.save(tmp_path / "a")
+    (tmp_path / "a.json").write_text("{not json")
+    with pytest.raises(ValueError, match=r"a\.json: not readable as a uavobs run"):
+        Run.load(tmp_path / "a")
+    (tmp_path / "a.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"a\.json: not a uavobs run"):
+        Run.load(tmp_path / "a")
+    with pytest.raises(ValueError, match="path: must name the run's files"):
+        a.save(str(tmp_path) + os.sep)
+
+
+def test_old_runs_without_a_checksum_still_load(tmp_path, two_runs):
+    a, _ = two_runs
+    a.save(tmp_path / "a")
+    doc = json.loads((tmp_path / "a.json").read_text())
+    del doc["npz_sha256"]
+    (tmp_path / "a.json").write_text(json.dumps(doc))
+    np.testing.assert_array_equal(
+        Run.load(tmp_path / "a").arrays["positions"], a.arrays["positions"]
+    )
+
+
+def test_written_files_follow_the_umask(tmp_path):
+    old = os.umask(0o027)
+    try:
+        import importlib
+
+        import uavobs._io as io_mod
+
+        importlib.reload(io_mod)
+        io_mod.atomic_write_text(tmp_path / "x.txt", "x")
+        assert stat.S_IMODE(os.stat(tmp_path / "x.txt").st_mode) == 0o640
+    finally:
+        os.umask(old)
+        importlib.reload(io_mod)
+    atomic_write_text(tmp_path / "y.txt", "y")
+    assert stat.S_IMODE(os.stat(tmp_path / "y.txt").st_mode) == 0o666 & ~old
+
+
+def test_scenario_step_count_and_huge_numbers():
+    with pytest.raises(ValueError, match=r"duration / dt: at most 1,000,000 steps"):
+        Scenario(dt=0.01, duration=20000.0)
+    with pytest.raises(ValueError, match=r"duration / dt"):
+        Scenario(dt=5e-324, duration=1e6)
+    with pytest.raises(ValueError, match=r"dt: must be finite and in \(0, 60\] s"):
+        Scenario(dt=10**400)
+    assert Scenario(dt=0.15, duration=150_000.0).n_steps == 1_000_000
+
+
+def test_scenario_angle_errors_show_the_value_in_degrees(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text("heading_start = 800\n")
+    with pytest.raises(
+        ValueError, match=r"heading_start: must be in \[-720, 720\] deg, got 800 deg"
+    ):
+        Scenario.from_toml(p)
+    p.write_text("turn_rate_bounds = [20, -20]\n")
+    with pytest.raises(ValueError, match=r"got \(20 deg \(= 0.349066 rad\), -20 deg"):
+        Scenario.from_toml(p)
+    p.write_bytes(b"dt = 1\n\xff\n")
+    with pytest.raises(ValueError, match=r"s\.toml: not UTF-8 text"):
+        Scenario.from_toml(p)
+
+
+def test_scenario_from_dict_takes_what_the_constructor_takes():
+    sc = Scenario.paper().replace(bias=0.1)
+    assert Scenario.from_dict(dataclasses.asdict(sc), degrees=False) == sc
+    assert Scenario.from_dict({"target": np.array([1.0, 2.0])}).target == (1.0, 2.0)
+
+
+def test_toml_round_trip_of_arbitrary_angles_is_exact_or_within_two_ulps(tmp_path):
+    rng = np.random.default_rng(0)
+    exact = 0
+    for i in range(200):
+        sc = Scenario.paper().replace(
+            bias=float(rng.uniform(-1.5, 1.5)),
+            heading_start=float(rng.uniform(-12, 12)),
+            estimate_cov_start=(1.0, 2.0, float(rng.uniform(1e-6, 1.0))),
+        )
+        p = tmp_path / f"s{i}.toml"
+        sc.to_toml(p)
+        back = Scenario.from_toml(p)
+        exact += back == sc
+        for x, y in [(sc.bias, back.bias), (sc.heading_start, back.heading_start)]:
+            assert abs(x - y) <= 2 * math.ulp(x)
+        assert abs(sc.estimate_cov_start[2] - back.estimate_cov_start[2]) <= 2 * math.ulp(
+            sc.estimate_cov_start[2]
+        )
+    assert exact >= 0.6 * 200  # 3 angles each exact in ~91 % of draws: 0.91^3 = 0.75
+
+
+def test_bias_error_is_an_angle_difference():
+    # truth b = 90 deg, estimate -90 deg: the bearings differ by 180 deg, not 180 + k 360
+    sc = Scenario.paper().replace(
+        bias=math.radians(89.0), estimate_start=(280.0, 280.0, math.radians(-89.0))
+    )
+    run = simulate(sc, GridPlanner(objective="separation", n=5), seed=0, steps=1)
+    assert run.arrays["bias_error"][0] == pytest.approx(math.radians(178.0))
+    assert np.all(run.arrays["bias_error"] <= math.pi)
+
+
+def test_map_grid_stays_inside_its_extent():
+    from uavobs.observability import observability_map
+
+    mp = observability_map(resolution=0.7 * 40, m=5)
+    assert mp.xs[-1] <= 90.0 and mp.ys[-1] <= 90.0 and mp.xs[0] == 0.0
+    assert len(observability_map(resolution=30.0, m=5).xs) == 4  # 0, 30, 60, 90
