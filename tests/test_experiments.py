@@ -95,3 +95,15 @@ def test_dask_local_cluster_same_results(tmp_path):
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1")
         run_sweep(cells, tmp_path / "dask", scheduler=cluster.scheduler_address)
     _same(load_results(cells, tmp_path / "local"), load_results(cells, tmp_path / "dask"))
+
+
+def test_cached_cell_of_another_scenario_under_the_same_name_is_refused(tmp_path):
+    cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
+    run_sweep(cells, tmp_path)
+    run_sweep(cells, tmp_path)  # the same cell again: cached, no error
+    other = cells_for(
+        {"paper": Scenario.paper().replace(r_safe=80.0)}, {"g": PLANNERS["grid_sep"]}, [0], 2
+    )
+    assert other[0].key == cells[0].key and other[0].fingerprint != cells[0].fingerprint
+    with pytest.raises(ValueError, match="computed for another scenario, planner or step count"):
+        run_sweep(other, tmp_path)

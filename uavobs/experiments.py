@@ -8,6 +8,8 @@ whichever backend and worker ran it.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import re
 from collections.abc import Callable, Iterable, Mapping
@@ -67,6 +69,22 @@ class Cell:
             raw += f"__steps{self.steps}"
         return re.sub(r"[^A-Za-z0-9_.-]", "-", raw)
 
+    @property
+    def fingerprint(self) -> str:
+        """SHA-256 of what the run depends on: scenario values, planner spec, seed, steps.
+
+        The key holds only names; the fingerprint, stored in the saved run, tells a cached
+        result computed for a different scenario or planner under the same names.
+        """
+        doc = {
+            "scenario": self.scenario.to_dict(degrees=False),
+            "planner": dict(self.planner),
+            "seed": self.seed,
+            "steps": self.steps,
+        }
+        text = json.dumps(doc, sort_keys=True, default=repr)
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
 
 def cells_for(
     scenarios: Mapping[str, Scenario],
@@ -90,9 +108,20 @@ def cell_path(out_dir: str | os.PathLike, cell: Cell) -> str:
 
 
 def _done(out_dir: str, cell: Cell) -> bool:
+    """True when the cell's result is saved and complete; ValueError if it is another cell's."""
     from uavobs.simulation import Run
 
-    return Run.is_complete(cell_path(out_dir, cell))
+    base = cell_path(out_dir, cell)
+    if not Run.is_complete(base):
+        return False
+    with open(base + ".json", encoding="utf-8") as fh:
+        saved = json.load(fh).get("meta", {}).get("cell_fingerprint")
+    if saved is not None and saved != cell.fingerprint:
+        raise ValueError(
+            f"{base}.json: computed for another scenario, planner or step count under the "
+            f"same names as cell {cell.key}; use another output folder or remove the file"
+        )
+    return True
 
 
 def run_cell(cell: Cell, out_dir: str) -> str:
@@ -102,7 +131,13 @@ def run_cell(cell: Cell, out_dir: str) -> str:
     run = simulate(
         cell.scenario, make_planner(dict(cell.planner)), seed=cell.seed, steps=cell.steps
     )
-    run.meta.update({"scenario_name": cell.scenario_name, "planner_name": cell.planner_name})
+    run.meta.update(
+        {
+            "scenario_name": cell.scenario_name,
+            "planner_name": cell.planner_name,
+            "cell_fingerprint": cell.fingerprint,
+        }
+    )
     run.save(cell_path(out_dir, cell))
     return cell_path(out_dir, cell)
 
