@@ -3,7 +3,7 @@ import csv
 import numpy as np
 
 from uavobs import Scenario
-from uavobs.reproduce import PAPER_TABLE5, mc_stats, paired_test, reproduce
+from uavobs.reproduce import PAPER_TABLE5, mc_stats, paired_shift, paired_test, reproduce
 
 
 def test_stats_helpers():
@@ -40,3 +40,17 @@ def test_reproduce_small_end_to_end(tmp_path):
     reproduce(str(tmp_path), seeds=2, quick=True, jobs=1, scenario=sc)
     after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "runs").glob("*.json")}
     assert before == after and len(before) == 10 * 2
+
+
+def test_paired_direction_follows_the_pairs_not_the_medians():
+    # a is lower than b in 10 of 11 pairs, yet a's median is the higher one: the signed-rank
+    # test is about the pairs, and so must be the direction reported with its p-value
+    b = 10.0 * np.arange(11)
+    a = b - 1.0
+    a[5] = 50.5
+    assert np.median(a) > np.median(b)
+    assert paired_test(a, b) < 0.01
+    assert paired_shift(a, b) < 0
+    # the Hodges-Lehmann shift by hand for three pairs: d = (1, 2, 6), Walsh averages
+    # 1, 1.5, 3.5, 2, 4, 6 -> median 2.75
+    assert paired_shift([1.0, 2.0, 6.0], [0.0, 0.0, 0.0]) == 2.75

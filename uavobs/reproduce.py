@@ -90,6 +90,19 @@ def paired_test(a, b) -> float:
     return float(wilcoxon(a, b).pvalue)
 
 
+def paired_shift(a, b) -> float:
+    """Hodges-Lehmann estimate of the paired shift a - b: the median of the Walsh averages
+    (d_i + d_j) / 2, i <= j, of the differences d = a - b.
+
+    It is the location estimate that belongs to the Wilcoxon signed-rank test, so its sign is
+    the direction that test's p-value is about; the difference of the two medians is not
+    (it can point the other way when most pairs do).
+    """
+    d = np.asarray(a, float) - np.asarray(b, float)
+    i, j = np.triu_indices(len(d))
+    return float(np.median(0.5 * (d[i] + d[j]))) if len(d) else float("nan")
+
+
 def _metric(run, key: str) -> float:
     s = run.summary()
     if key == "itae_bias":
@@ -215,7 +228,7 @@ def gradient_section(
             f"argues gradient methods fall into local optima, so NCMOWOA should be lower; "
             f"ours: NCMOWOA median {np.median(a) / 1e3:.3f} vs IPOPT "
             f"{np.median(b) / 1e3:.3f}, p = {p:.3g} -> "
-            f"**{_verdict(np.median(a) < np.median(b), p)}**."
+            f"**{_verdict(paired_shift(a, b) < 0, p)}**."
         )
     ref = by["moo1_ncmowoa"][0]
     n_states = 30 if quick else 100
@@ -382,7 +395,7 @@ def reproduce(
         claims.append(
             f"- Table 3, {key}: paper says MOO1 < MOO2 ({pa} < {pb}); ours: median "
             f"{sa['median'] / 1e3:.3f} vs {sb['median'] / 1e3:.3f}, p = {p:.3g} -> "
-            f"**{_verdict(sa['median'] < sb['median'], p)}**."
+            f"**{_verdict(paired_shift(a, b) < 0, p)}**."
         )
     moo3 = by["moo3_ncmowoa"]
     lines += [
@@ -495,28 +508,44 @@ def reproduce(
                 a: paired_test(base, [_metric(r, key) for r in alg_runs[a]])
                 for a in PAPER_ALGOS[1:]
             }
-        better = [a for a in PAPER_ALGOS[1:] if med["ncmowoa"] < med[a] and pv[a] < 0.05]
-        worse = [a for a in PAPER_ALGOS[1:] if med["ncmowoa"] > med[a] and pv[a] < 0.05]
+        # direction of each paired comparison: the Hodges-Lehmann shift of the pairs
+        if key.startswith(("gd_", "igd_")):
+            shift = {
+                a: paired_shift(base, fq_values(a, key.replace("_x100", "")))
+                for a in PAPER_ALGOS[1:]
+            }
+        else:
+            shift = {
+                a: paired_shift(base, [_metric(r, key) for r in alg_runs[a]])
+                for a in PAPER_ALGOS[1:]
+            }
+        better = [a for a in PAPER_ALGOS[1:] if shift[a] < 0 and pv[a] < 0.05]
+        worse = [a for a in PAPER_ALGOS[1:] if shift[a] > 0 and pv[a] < 0.05]
         if ours_best == paper_best:
             verdict = "holds (the paper's best is also ours)"
         else:
             if key.startswith(("gd_", "igd_")):
-                p_best = paired_test(
-                    fq_values(ours_best, key.replace("_x100", "")),
-                    fq_values(paper_best, key.replace("_x100", "")),
+                x_ours = fq_values(ours_best, key.replace("_x100", ""))
+                x_paper = fq_values(paper_best, key.replace("_x100", ""))
+            else:
+                x_ours = [_metric(r, key) for r in alg_runs[ours_best]]
+                x_paper = [_metric(r, key) for r in alg_runs[paper_best]]
+            p_best = paired_test(x_ours, x_paper)
+            if p_best < 0.05 and paired_shift(x_ours, x_paper) < 0:
+                verdict = (
+                    f"does not hold ({ours_best} is significantly lower than {paper_best}, "
+                    f"p = {p_best:.2g})"
+                )
+            elif p_best < 0.05:
+                verdict = (
+                    f"holds in the paired test ({ours_best} has the lowest median, but "
+                    f"{paper_best} is significantly lower pair by pair, p = {p_best:.2g})"
                 )
             else:
-                p_best = paired_test(
-                    [_metric(r, key) for r in alg_runs[ours_best]],
-                    [_metric(r, key) for r in alg_runs[paper_best]],
+                verdict = (
+                    f"not resolved ({ours_best} has the lowest median but does not differ "
+                    f"significantly from {paper_best}, p = {p_best:.2g})"
                 )
-            verdict = (
-                f"does not hold ({ours_best} is significantly lower than {paper_best}, "
-                f"p = {p_best:.2g})"
-                if p_best < 0.05
-                else f"not resolved ({ours_best} has the lowest median but does not differ "
-                f"significantly from {paper_best}, p = {p_best:.2g})"
-            )
         claims.append(
             f"- Table 5, {key}: paper's best is {paper_best}; ours (median) is {ours_best}. "
             f"NCMOWOA significantly better than: {', '.join(better) or 'none'}; "
