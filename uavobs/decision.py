@@ -29,10 +29,11 @@ TIE_ATOL = 1e-12
 def _as_front(F: ArrayLike, name: str = "F") -> np.ndarray:
     """Validate a front: a finite, non-empty float array of shape (n, n_obj)."""
     A = np.asarray(F, dtype=float)
+    given = A.shape
     if A.ndim == 1:
         A = A[None, :]
     if A.ndim != 2 or A.shape[0] == 0 or A.shape[1] == 0:
-        raise ValueError(f"{name} must have shape (n, n_obj) with n, n_obj >= 1, got {A.shape}")
+        raise ValueError(f"{name} must have shape (n, n_obj) with n, n_obj >= 1, got {given}")
     if not np.all(np.isfinite(A)):
         raise ValueError(f"{name} must be finite (no NaN or inf)")
     return A

@@ -21,6 +21,7 @@ __all__ = [
     "nis",
     "chi2_band",
     "RHO2_MIN",
+    "is_spd",
 ]
 
 RHO2_MIN = 1e-6
@@ -59,12 +60,19 @@ def chi2_band(dof: int, n_runs: int = 1, prob: float = 0.95) -> tuple[float, flo
     """Two-sided ``prob`` band of the mean of ``n_runs`` chi²(dof) variables."""
     from scipy.stats import chi2
 
+    if isinstance(dof, bool) or not isinstance(dof, int | np.integer) or dof < 1:
+        raise ValueError(f"dof: must be an integer >= 1, got {dof!r}")
+    if isinstance(n_runs, bool) or not isinstance(n_runs, int | np.integer) or n_runs < 1:
+        raise ValueError(f"n_runs: must be an integer >= 1, got {n_runs!r}")
+    if not 0.0 < prob < 1.0:
+        raise ValueError(f"prob: must be in (0, 1), got {prob!r}")
+
     lo = chi2.ppf((1 - prob) / 2, dof * n_runs) / n_runs
     hi = chi2.ppf(1 - (1 - prob) / 2, dof * n_runs) / n_runs
     return float(lo), float(hi)
 
 
-def _is_spd(M: np.ndarray, semi: bool = False) -> bool:
+def is_spd(M: np.ndarray, semi: bool = False) -> bool:
     """True when M is symmetric (to 1e-9 relative) and positive (semi)definite."""
     scale = max(float(np.max(np.abs(M))), np.finfo(float).tiny)
     if not np.allclose(M, M.T, rtol=0.0, atol=1e-9 * scale):
@@ -113,14 +121,14 @@ class BiasEKF:
         name = type(self).__name__
         if not np.all(np.isfinite(self.x)) or not np.all(np.isfinite(self.P)):
             raise ValueError(f"{name}: x and P must be finite")
-        if not _is_spd(self.P):
+        if not is_spd(self.P):
             raise ValueError(f"{name}: P must be symmetric positive definite (3x3)")
         if not (np.isfinite(self.R) and self.R > 0):
             raise ValueError(f"{name}: R must be a positive variance, got {self.R}")
         self.Qx = np.zeros((3, 3)) if self.Qx is None else np.array(self.Qx, dtype=float)
         if self.Qx.shape != (3, 3) or not np.all(np.isfinite(self.Qx)):
             raise ValueError(f"{name}: Qx must be a finite 3x3 matrix, got shape {self.Qx.shape}")
-        if not _is_spd(self.Qx, semi=True):
+        if not is_spd(self.Qx, semi=True):
             raise ValueError(f"{name}: Qx must be symmetric positive semidefinite")
         self.last_innovation = 0.0
         self.last_S = float("nan")

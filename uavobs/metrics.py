@@ -28,10 +28,11 @@ from scipy.spatial.distance import cdist
 def _as_points(A: ArrayLike, name: str, n_obj: int | None = None) -> np.ndarray:
     """Validate a point set: finite, non-empty, shape (n, n_obj) (a 1-D input is one point)."""
     X = np.asarray(A, dtype=float)
+    given = X.shape
     if X.ndim == 1:
         X = X[None, :]
     if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
-        raise ValueError(f"{name} must have shape (n, n_obj) with n, n_obj >= 1, got {X.shape}")
+        raise ValueError(f"{name} must have shape (n, n_obj) with n, n_obj >= 1, got {given}")
     if n_obj is not None and X.shape[1] != n_obj:
         raise ValueError(f"{name} must have {n_obj} objective columns, got {X.shape[1]}")
     if not np.all(np.isfinite(X)):
@@ -209,14 +210,15 @@ def grid_reference_front(
 
     def front_of(X):
         F = np.empty((len(X), problem.n_obj))
-        G = np.empty((len(X), max(1, problem.n_ieq_constr)))
+        G = np.zeros((len(X), problem.n_ieq_constr))
         for s in range(0, len(X), chunk):
-            out = problem.evaluate(X[s : s + chunk], return_values_of=["F", "G"])
-            F[s : s + chunk], G[s : s + chunk] = (
-                out[0],
-                np.atleast_2d(out[1]).reshape(-1, G.shape[1]),
-            )
-        feas = np.all(G <= 0, axis=1) if problem.n_ieq_constr else np.ones(len(X), bool)
+            if problem.n_ieq_constr:
+                out = problem.evaluate(X[s : s + chunk], return_values_of=["F", "G"])
+                F[s : s + chunk] = out[0]
+                G[s : s + chunk] = np.reshape(out[1], (-1, problem.n_ieq_constr))
+            else:
+                F[s : s + chunk] = problem.evaluate(X[s : s + chunk], return_values_of=["F"])
+        feas = np.all(G <= 0, axis=1)  # all True without constraints
         Xf, Ff = X[feas], F[feas]
         if len(Ff) == 0:
             return Xf, Ff, np.full(F.shape[1], np.nan)

@@ -130,10 +130,14 @@ def mmd_biased(x: np.ndarray, y: np.ndarray, beta: float = 1.0) -> np.ndarray | 
 
 
 def j_hat(mmd_squared: np.ndarray | float, kappa: float, cap: float = J_CAP) -> np.ndarray | float:
-    """J-hat = (kappa / MMD_b)² = kappa² / MMD_b², capped at ``cap`` where MMD_b -> 0."""
+    """J-hat = (kappa / MMD_b)² = kappa² / MMD_b², capped at ``cap`` where MMD_b -> 0.
+
+    A NaN MMD (from a NaN input) gives NaN, not the cap.
+    """
     d2 = np.asarray(mmd_squared, dtype=float)
     floor = kappa * kappa / cap
     out = np.where(d2 > floor, kappa * kappa / np.maximum(d2, floor), cap)
+    out = np.where(np.isnan(d2), np.nan, out)  # an undefined MMD is not "unobservable"
     return float(out) if out.ndim == 0 else out
 
 
@@ -199,7 +203,9 @@ def _mod_two_pi(a: np.ndarray, in_range: bool) -> None:
     On [-b, 2b) that is a + b for a < 0, a - b (exact, Sterbenz) for a >= b and a itself
     otherwise; both masks come from the original a, as np.mod sees it (a + b may round to
     b). The one difference, -0.0 kept where np.mod gives +0.0, vanishes in the - pi that
-    follows. np.mod itself is several times slower than these four passes.
+    follows. np.mod itself is several times slower than these four passes. Like np.mod, it
+    gives b (not 0) for a in (-2e-16, 0); `uavobs.sensing.wrap` maps that edge to -pi, these
+    clouds to +pi (a set of measure zero, kept to save a fifth pass in the hot loop).
     """
     if not in_range:
         np.mod(a, _TWO_PI, out=a)
@@ -284,8 +290,17 @@ class MMDObservability:
             raise ValueError(f"method: must be 'series' or 'direct', got {method!r}")
         if not beta > 0:
             raise ValueError(f"beta: must be > 0, got {beta!r}")
+        if not (math.isfinite(tol) and tol > 0):
+            raise ValueError(f"tol: must be a finite number > 0, got {tol!r}")
+        if isinstance(p_max, bool) or not isinstance(p_max, int | np.integer) or p_max < 1:
+            raise ValueError(f"p_max: must be an integer >= 1, got {p_max!r}")
+        if not (math.isfinite(cap) and cap > 0):
+            raise ValueError(f"cap: must be a finite number > 0, got {cap!r}")
         self.origin = np.asarray(origin, dtype=float).reshape(2)
         self.target = np.asarray(target, dtype=float).reshape(2)
+        for name in ("origin", "target"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"{name}: must be a finite (x, y) position [m]")
         self.samples = samples
         self.process_std = np.broadcast_to(np.asarray(process_std, dtype=float), (2,)).copy()
         self.bearing_std = float(bearing_std)

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uavobs.estimation import measurement_jacobian
+from uavobs.estimation import is_spd, measurement_jacobian
 from uavobs.scenario import Scenario
 
 __all__ = [
@@ -74,6 +74,10 @@ def information_matrices(
     R = sc.R if R is None else float(R)
     if P0.shape != (3, 3) or Qx.shape != (3, 3):
         raise ValueError("P0 and Qx: expected 3x3 matrices")
+    if not is_spd(P0):
+        raise ValueError("P0: must be symmetric positive definite (the bound starts at P0^-1)")
+    if not is_spd(Qx, semi=True):
+        raise ValueError("Qx: must be symmetric positive semidefinite")
     if not R > 0:
         raise ValueError(f"R: must be a positive variance [rad²], got {R}")
     x_true = np.array([*sc.target, sc.bias])

@@ -13,8 +13,10 @@ def wrap(angle: np.ndarray | float) -> np.ndarray | float:
     Every difference of two angles in uavobs goes through this function.
     """
     out = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    # np.mod of a tiny negative number rounds up to 2 pi, which would give +pi
     if np.ndim(out) == 0:
-        return float(out)
+        return float(out - 2.0 * np.pi) if out >= np.pi else float(out)
+    out[out >= np.pi] -= 2.0 * np.pi
     return out
 
 

@@ -7,7 +7,7 @@ from pymoo.core.problem import Problem
 
 from uavobs.barrier import barrier_constraint
 from uavobs.dynamics import nominal_position
-from uavobs.estimation import measurement_jacobian
+from uavobs.estimation import is_spd, measurement_jacobian
 from uavobs.observability import J_CAP, CompoundEyeSamples, MMDObservability
 from uavobs.scenario import Scenario
 from uavobs.sensing import bearing, wrap
@@ -113,6 +113,11 @@ class StepProblem(Problem):
             if covariance.shape != (3, 3) or not np.all(np.isfinite(covariance)):
                 raise ValueError(
                     f"covariance: expected a finite 3x3 matrix, got shape {covariance.shape}"
+                )
+            if not is_spd(covariance):
+                raise ValueError(
+                    "covariance: must be symmetric positive definite (the EKF's P); "
+                    "-log det(P^-1 + H^T R^-1 H) is undefined otherwise"
                 )
         super().__init__(
             n_var=2, n_obj=2, n_ieq_constr=1, xl=scenario.xl, xu=scenario.xu, vtype=float
