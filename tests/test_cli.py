@@ -101,7 +101,7 @@ def test_simulate_writes_run_summary_and_figures(tmp_path, capsys):
     run = Run.load(out / "run_moo2_ncmowoa_seed1")
     assert run.n_steps == 6 and run.planner["objective"] == "separation"
     for f in ("fig11_trajectory.png", "fig12_estimation.png", "summary.txt"):
-        assert (out / f).stat().st_size > 0
+        assert (out / f"run_moo2_ncmowoa_seed1_{f}").stat().st_size > 0
 
 
 def test_simulate_with_the_unscented_filter(tmp_path, capsys):
@@ -114,3 +114,20 @@ def test_simulate_with_the_unscented_filter(tmp_path, capsys):
     run = Run.load(out / "run_moo1_grid_seed0_ukf")
     assert run.meta["filter"] == "ukf" and run.n_steps == 4
     assert not (out / "run_moo1_grid_seed0.json").exists()
+
+
+def test_runs_sharing_an_output_folder_keep_their_own_figures(tmp_path, capsys):
+    out = tmp_path / "sim"
+    argv = ["simulate", "--algorithm", "grid", "--steps", "2", "--out", str(out), "--quiet"]
+    assert main(argv) == 0 and main([*argv, "--filter", "ukf"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    for tag in ("run_moo1_grid_seed0", "run_moo1_grid_seed0_ukf"):
+        for f in (
+            ".json",
+            ".npz",
+            "_summary.txt",
+            "_fig11_trajectory.png",
+            "_fig12_estimation.png",
+        ):
+            assert tag + f in names
+    assert len(names) == 10

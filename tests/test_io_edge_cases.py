@@ -212,3 +212,12 @@ def test_map_grid_stays_inside_its_extent():
     mp = observability_map(resolution=0.7 * 40, m=5)
     assert mp.xs[-1] <= 90.0 and mp.ys[-1] <= 90.0 and mp.xs[0] == 0.0
     assert len(observability_map(resolution=30.0, m=5).xs) == 4  # 0, 30, 60, 90
+
+
+def test_state_process_noise_bias_variance_is_in_square_degrees_in_toml(tmp_path):
+    sc = Scenario.paper().replace(state_process_noise=(1.0, 1.0, math.radians(1.0) ** 2))
+    line = [x for x in sc.to_toml().splitlines() if x.startswith("state_process_noise")][0]
+    assert line == "state_process_noise = [1.0, 1.0, 1.0]"
+    p = tmp_path / "s.toml"
+    p.write_text("state_process_noise = [0, 0, 1]\n")
+    assert Scenario.from_toml(p).state_process_noise[2] == pytest.approx(math.radians(1.0) ** 2)

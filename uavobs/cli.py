@@ -251,7 +251,8 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     suffix = "" if a.filter == "ekf" else f"_{a.filter}"
     base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
     run.save(base)
-    _save_fig(plot_trajectory_and_turn_rate(run), os.path.join(a.out, "fig11_trajectory.png"))
+    # every file of the run carries its name, so runs sharing --out never overwrite each other
+    _save_fig(plot_trajectory_and_turn_rate(run), f"{base}_fig11_trajectory.png")
     pcrlb = None
     try:
         from uavobs.pcrlb import pcrlb_localization
@@ -259,7 +260,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         pcrlb = pcrlb_localization(run)
     except ImportError:
         pass
-    _save_fig(plot_estimation(run, pcrlb=pcrlb), os.path.join(a.out, "fig12_estimation.png"))
+    _save_fig(plot_estimation(run, pcrlb=pcrlb), f"{base}_fig12_estimation.png")
     s = run.summary()
     text = "\n".join(
         [
@@ -273,9 +274,9 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
             f"observability {s['itae_observability'] / 1e3:.3f}",
         ]
     )
-    atomic_write_text(os.path.join(a.out, "summary.txt"), text + "\n")
+    atomic_write_text(f"{base}_summary.txt", text + "\n")
     print(text)
-    print(f"wrote {base}.json, {base}.npz, summary.txt and figures in {a.out}")
+    print(f"wrote {base}.json, .npz, _summary.txt, _fig11_trajectory.png, _fig12_estimation.png")
     return 0
 
 

@@ -24,7 +24,8 @@ MAX_STEPS = 1_000_000
 
 # Field -> which components are angles in TOML (degrees there, radians inside).
 # "all" means every component; an int tuple lists the angular components; for
-# ``estimate_cov_start`` the third component is a variance (deg^2 in TOML, rad^2 inside).
+# ``estimate_cov_start`` and ``state_process_noise`` the third component is a variance of
+# the bias (deg^2 in TOML, rad^2 inside).
 ANGLE_FIELDS: dict[str, Any] = {
     "heading_start": "all",
     "bias": "all",
@@ -32,7 +33,10 @@ ANGLE_FIELDS: dict[str, Any] = {
     "bearing_noise_std": "all",
     "estimate_start": (2,),
 }
-_VARIANCE_ANGLE_FIELDS: dict[str, tuple[int, ...]] = {"estimate_cov_start": (2,)}
+_VARIANCE_ANGLE_FIELDS: dict[str, tuple[int, ...]] = {
+    "estimate_cov_start": (2,),
+    "state_process_noise": (2,),
+}
 
 
 def _is_number(v: Any) -> bool:
@@ -131,7 +135,8 @@ class Scenario:
     estimate_cov_start: tuple[float, float, float] = (15.0**2, 15.0**2, 0.1**2)
     """Diagonal of the initial covariance [m², m², rad²]; the 0.1 is radians [I-4]."""
     state_process_noise: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Diagonal of the EKF's own state process noise [m², m², rad²] (0 = static model)."""
+    """Diagonal of the EKF's own state process noise [m², m², rad²] (0 = static model);
+    like ``estimate_cov_start``, the bias variance is in deg² in TOML files."""
     pop_size: int = 50
     """Population N of every metaheuristic."""
     n_iter: int = 30
