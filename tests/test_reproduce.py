@@ -54,3 +54,20 @@ def test_paired_direction_follows_the_pairs_not_the_medians():
     # the Hodges-Lehmann shift by hand for three pairs: d = (1, 2, 6), Walsh averages
     # 1, 1.5, 3.5, 2, 4, 6 -> median 2.75
     assert paired_shift([1.0, 2.0, 6.0], [0.0, 0.0, 0.0]) == 2.75
+
+
+def test_acceptance_section_reports_the_first_five_seeds():
+    from uavobs import Scenario
+    from uavobs.planners import GridPlanner
+    from uavobs.reproduce import acceptance_section
+    from uavobs.simulation import simulate
+
+    sc = Scenario.paper()
+    runs = [simulate(sc, GridPlanner(objective="separation", n=5), seed=s, steps=2) for s in (0, 7)]
+    lines = acceptance_section({"moo1_ncmowoa": runs})
+    row = [x for x in lines if x.startswith("| moo1_ncmowoa")][0]
+    s0 = runs[0].summary()
+    assert row == (
+        f"| moo1_ncmowoa | 1 | {s0['final_localization_error_m']:.3f} | "
+        f"{s0['final_bias_error_deg']:.4f} | 2 of 300 |"
+    )

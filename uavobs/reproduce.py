@@ -285,6 +285,32 @@ def gradient_section(
             + f" | {r[-1]:.2f} | {np.mean(r[10:]):.2f} |"
         )
     lines.append("")
+    lines += acceptance_section(by)
+    return lines
+
+
+def acceptance_section(by: dict) -> list[str]:
+    """Final errors of the first five seeds per NCMOWOA model (the closed loop's acceptance:
+    MOO1 localization < 1 m and bias < 0.2 deg by median; MOO2, MOO3 complete)."""
+    lines = [
+        "### Final errors, seeds 0-4 (acceptance: MOO1 median < 1 m and < 0.2 deg)",
+        "",
+        "| planner | runs | median final localization error [m] | median final bias "
+        "error [deg] | steps completed |",
+        "|---|---|---|---|---|",
+    ]
+    for pn in ("moo1_ncmowoa", "moo2_ncmowoa", "moo3_ncmowoa"):
+        runs = [r for r in by.get(pn, []) if r.seed < 5]
+        if not runs:
+            continue
+        s = [r.summary() for r in runs]
+        lines.append(
+            f"| {pn} | {len(runs)} | "
+            f"{np.median([x['final_localization_error_m'] for x in s]):.3f} | "
+            f"{np.median([x['final_bias_error_deg'] for x in s]):.4f} | "
+            f"{min(r.n_steps for r in runs)} of {runs[0].scenario.n_steps} |"
+        )
+    lines.append("")
     return lines
 
 
