@@ -13,7 +13,13 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 
 from uavobs.observability import ObservabilityMap  # noqa: E402
 
-__all__ = ["plot_observability_maps"]
+__all__ = [
+    "plot_observability_maps",
+    "plot_trajectory_and_turn_rate",
+    "plot_estimation",
+    "plot_comparison",
+    "plot_itae_bars",
+]
 
 
 def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0):

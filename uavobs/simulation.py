@@ -192,8 +192,16 @@ class Run:
         return True
 
     def to_frame(self):
-        """A pandas DataFrame with one row per executed step k = 1..K (state after step k)."""
-        import pandas as pd
+        """A pandas DataFrame with one row per executed step k = 1..K (state after step k).
+
+        Needs pandas (``pip install "uavobs[pandas]"``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError(
+                'Run.to_frame needs pandas: pip install "uavobs[pandas]" (or pandas)'
+            ) from None
 
         a = self.arrays
         return pd.DataFrame(

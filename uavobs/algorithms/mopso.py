@@ -365,7 +365,7 @@ class MOPSO(Algorithm):
     read from the termination at setup (:func:`iterations_from_termination`); with neither,
     setup raises ``ValueError``. Problems need finite bounds.
 
-    Measured (pop 100, 250 generations, seeds 1-3): ZDT1 pymoo IGD ≈ 0.023, limited by
+    Measured (pop 100, 250 generations, seeds 1-3): ZDT1 median pymoo IGD 0.0239, limited by
     the velocity reversal at the bounds (ZDT1's optimum lies on x_i = 0); MW1 finds no
     feasible solution with ``"min_cv"`` (a single leader collapses the swarm) but does
     with ``"cv_front"`` (7 of seeds 1-10).
