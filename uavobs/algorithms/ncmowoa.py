@@ -353,7 +353,8 @@ class NCMOWOA(Algorithm):
                 ceil(E / pop_size) − 1; any other termination raises ValueError. If
                 given, it overrides the termination for the schedule, and when no
                 termination is given at all the run stops after Tp iterations
-                (("n_gen", Tp + 1)).
+                (("n_gen", Tp + 1)). Tp is fixed at setup: iterations beyond it (a
+                checkpoint resumed with a longer termination) run with a = 0.
             constrain_first_iteration: [I-8] the paper "skips the nonlinear constraint
                 during the first iteration" so the archive is not emptied: with False
                 (the SPEC reading) the NCESS of the first WOA iteration ranks parents and
