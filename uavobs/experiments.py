@@ -112,10 +112,10 @@ def _done(out_dir: str, cell: Cell) -> bool:
     from uavobs.simulation import Run
 
     base = cell_path(out_dir, cell)
-    if not Run.is_complete(base):
+    doc = Run.saved_metadata(base)
+    if doc is None:
         return False
-    with open(base + ".json", encoding="utf-8") as fh:
-        saved = json.load(fh).get("meta", {}).get("cell_fingerprint")
+    saved = doc.get("meta", {}).get("cell_fingerprint")
     if saved is not None and saved != cell.fingerprint:
         raise ValueError(
             f"{base}.json: computed for another scenario, planner or step count under the "

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavobs._checks import check_int, check_real
 from uavobs.sensing import bearing, wrap
 
 __all__ = [
@@ -290,12 +291,9 @@ class MMDObservability:
             raise ValueError(f"method: must be 'series' or 'direct', got {method!r}")
         if not beta > 0:
             raise ValueError(f"beta: must be > 0, got {beta!r}")
-        if not (math.isfinite(tol) and tol > 0):
-            raise ValueError(f"tol: must be a finite number > 0, got {tol!r}")
-        if isinstance(p_max, bool) or not isinstance(p_max, int | np.integer) or p_max < 1:
-            raise ValueError(f"p_max: must be an integer >= 1, got {p_max!r}")
-        if not (math.isfinite(cap) and cap > 0):
-            raise ValueError(f"cap: must be a finite number > 0, got {cap!r}")
+        check_real("tol", tol, 0.0, low_open=True)
+        check_int("p_max", p_max, 1)
+        check_real("cap", cap, 0.0, low_open=True)
         self.origin = np.asarray(origin, dtype=float).reshape(2)
         self.target = np.asarray(target, dtype=float).reshape(2)
         for name in ("origin", "target"):

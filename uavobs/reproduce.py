@@ -522,40 +522,21 @@ def reproduce(
         paper_best = PAPER_ALGOS[int(np.argmin(paper_vals))]
         med = {a: ours_t5[key][a]["median"] for a in PAPER_ALGOS}
         ours_best = min(med, key=lambda a: med[a] if np.isfinite(med[a]) else math.inf)
+        # the paired samples of each algorithm: GD/IGD per step problem, ITAE per seed
         if key.startswith(("gd_", "igd_")):
-            base = fq_values("ncmowoa", key.replace("_x100", ""))
-            pv = {
-                a: paired_test(base, fq_values(a, key.replace("_x100", "")))
-                for a in PAPER_ALGOS[1:]
-            }
+            sample = {a: fq_values(a, key.replace("_x100", "")) for a in PAPER_ALGOS}
         else:
-            base = [_metric(r, key) for r in alg_runs["ncmowoa"]]
-            pv = {
-                a: paired_test(base, [_metric(r, key) for r in alg_runs[a]])
-                for a in PAPER_ALGOS[1:]
-            }
+            sample = {a: [_metric(r, key) for r in alg_runs[a]] for a in PAPER_ALGOS}
+        base = sample["ncmowoa"]
+        pv = {a: paired_test(base, sample[a]) for a in PAPER_ALGOS[1:]}
         # direction of each paired comparison: the Hodges-Lehmann shift of the pairs
-        if key.startswith(("gd_", "igd_")):
-            shift = {
-                a: paired_shift(base, fq_values(a, key.replace("_x100", "")))
-                for a in PAPER_ALGOS[1:]
-            }
-        else:
-            shift = {
-                a: paired_shift(base, [_metric(r, key) for r in alg_runs[a]])
-                for a in PAPER_ALGOS[1:]
-            }
+        shift = {a: paired_shift(base, sample[a]) for a in PAPER_ALGOS[1:]}
         better = [a for a in PAPER_ALGOS[1:] if shift[a] < 0 and pv[a] < 0.05]
         worse = [a for a in PAPER_ALGOS[1:] if shift[a] > 0 and pv[a] < 0.05]
         if ours_best == paper_best:
             verdict = "holds (the paper's best is also ours)"
         else:
-            if key.startswith(("gd_", "igd_")):
-                x_ours = fq_values(ours_best, key.replace("_x100", ""))
-                x_paper = fq_values(paper_best, key.replace("_x100", ""))
-            else:
-                x_ours = [_metric(r, key) for r in alg_runs[ours_best]]
-                x_paper = [_metric(r, key) for r in alg_runs[paper_best]]
+            x_ours, x_paper = sample[ours_best], sample[paper_best]
             p_best = paired_test(x_ours, x_paper)
             if p_best < 0.05 and paired_shift(x_ours, x_paper) < 0:
                 verdict = (

@@ -455,22 +455,27 @@ def _fmt(v: Any) -> str:
     return repr(float(v))
 
 
-def _degrees_exact(v: float) -> float:
-    """degrees(v), moved by at most a few ulps so that radians() of it gives v back exactly.
+def _exact_preimage(v: float, forward, back) -> float:
+    """forward(v), moved by at most 8 ulps so that back() of it gives v back exactly.
 
     Degrees and radians do not convert exactly in floating point, so a scenario written to
-    TOML and read again would differ by an ulp; the nearest degree value that converts back
-    is written instead (the plain conversion when none within 8 ulps does).
+    TOML and read again would differ by an ulp; the nearest value that converts back is
+    written instead (the plain conversion when none within 8 ulps does).
     """
-    d = math.degrees(v)
+    d = forward(v)
     down = up = d
     for _ in range(8):
-        if math.radians(down) == v:
+        if back(down) == v:
             return down
-        if math.radians(up) == v:
+        if back(up) == v:
             return up
         down, up = math.nextafter(down, -math.inf), math.nextafter(up, math.inf)
     return d
+
+
+def _degrees_exact(v: float) -> float:
+    """degrees(v), chosen so that radians() of it is v again where a float allows."""
+    return _exact_preimage(v, math.degrees, math.radians)
 
 
 def _convert(name: str, v: Any, fn) -> Any:
@@ -499,12 +504,6 @@ def _variance(v: float, fn) -> float:
     """A variance's conversion (the factor twice); to degrees², exact back as `_degrees_exact`."""
     if fn is not _degrees_exact:
         return fn(fn(v))
-    d = math.degrees(math.degrees(v))
-    down = up = d
-    for _ in range(8):
-        if math.radians(math.radians(down)) == v:
-            return down
-        if math.radians(math.radians(up)) == v:
-            return up
-        down, up = math.nextafter(down, -math.inf), math.nextafter(up, math.inf)
-    return d
+    return _exact_preimage(
+        v, lambda x: math.degrees(math.degrees(x)), lambda x: math.radians(math.radians(x))
+    )

@@ -183,13 +183,18 @@ class Run:
         )
 
     @staticmethod
+    def saved_metadata(path: str | os.PathLike) -> dict[str, Any] | None:
+        """The .json document of a complete saved run (both files, from the same save), or
+        None when either file is missing, unreadable or from another save."""
+        try:
+            return _read_run_files(_run_base(path))[0]
+        except (OSError, ValueError):
+            return None
+
+    @staticmethod
     def is_complete(path: str | os.PathLike) -> bool:
         """True when ``path.json`` and ``path.npz`` exist and belong to the same save."""
-        try:
-            _read_run_files(_run_base(path))
-        except (OSError, ValueError):
-            return False
-        return True
+        return Run.saved_metadata(path) is not None
 
     def to_frame(self):
         """A pandas DataFrame with one row per executed step k = 1..K (state after step k).

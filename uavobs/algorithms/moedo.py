@@ -65,7 +65,7 @@ from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs.algorithms._checks import check_int
+from uavobs._checks import check_int
 from uavobs.algorithms._termination import iterations_from_termination, resolve_iterations
 
 VARIANTS = ("paper", "matlab")

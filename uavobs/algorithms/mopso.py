@@ -24,7 +24,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.optimum import filter_optimum
 
-from uavobs.algorithms._checks import check_int, check_real
+from uavobs._checks import check_int, check_real
 from uavobs.algorithms._termination import resolve_iterations
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
@@ -167,6 +167,11 @@ INFEASIBLE_REPOSITORY_RULES = ("min_cv", "cv_front")
 BOUND_HANDLING_RULES = ("reverse", "clip")
 
 
+def _defined(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
+    """Rows with finite objectives and a defined (not NaN) violation."""
+    return np.all(np.isfinite(F), axis=1) & ~np.isnan(CV)
+
+
 def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_cv") -> np.ndarray:
     """Return the indices of the repository a candidate set (F, CV) yields, feasibility first.
 
@@ -194,7 +199,7 @@ def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_c
         )
     F = np.asarray(F, dtype=float)
     CV = np.asarray(CV, dtype=float).reshape(-1)
-    valid = np.all(np.isfinite(F), axis=1) & ~np.isnan(CV)
+    valid = _defined(F, CV)
     feasible = valid & (CV <= 0.0)
     if feasible.any():
         cand, G = np.flatnonzero(feasible), F
@@ -238,9 +243,8 @@ def pbest_replace(
         feas_new != feas_pb, feas_new, np.where(CV_new == CV_pbest, by_dominance, CV_new < CV_pbest)
     )
     rule = np.where(feas_new & feas_pb, by_dominance, by_violation)
-    valid_new = np.all(np.isfinite(F_new), axis=1) & ~np.isnan(CV_new)
-    valid_pb = np.all(np.isfinite(F_pbest), axis=1) & ~np.isnan(CV_pbest)
-    return np.where(valid_new & valid_pb, rule, valid_new)
+    valid_new = _defined(F_new, CV_new)
+    return np.where(valid_new & _defined(F_pbest, CV_pbest), rule, valid_new)
 
 
 # ---------------------------------------------------------------------------------------------

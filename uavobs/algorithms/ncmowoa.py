@@ -40,7 +40,7 @@ from pymoo.util.display.output import Output
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
-from uavobs.algorithms._checks import check_int, check_real
+from uavobs._checks import check_int, check_real
 from uavobs.algorithms._termination import iterations_from_termination, resolve_iterations
 
 __all__ = [

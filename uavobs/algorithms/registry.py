@@ -12,7 +12,7 @@ from typing import Any
 
 from pymoo.core.algorithm import Algorithm
 
-from uavobs.algorithms._checks import check_int
+from uavobs._checks import check_int
 
 __all__ = [
     "ALGORITHMS",

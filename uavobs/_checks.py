@@ -1,5 +1,5 @@
-"""Parameter checks shared by our algorithms' constructors: the message names the parameter
-and its allowed range, as a pymoo user passing a wrong value should see."""
+"""Parameter checks shared by public constructors (algorithms, the observability model): the
+message names the parameter and its allowed range."""
 
 from __future__ import annotations
 
