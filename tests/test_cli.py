@@ -131,3 +131,12 @@ def test_runs_sharing_an_output_folder_keep_their_own_figures(tmp_path, capsys):
         ):
             assert tag + f in names
     assert len(names) == 10
+
+
+def test_version(capsys):
+    import uavobs
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"uavobs {uavobs.__version__}"

@@ -43,6 +43,9 @@ def _float_list(name: str, text: str, lo: float, hi: float, lo_open: bool = Fals
 
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="uavobs", description="Distributional-observability UAV planning.")
+    from uavobs import __version__
+
+    p.add_argument("--version", action="version", version=f"uavobs {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     m = sub.add_parser("map", help="Fig. 9/10 observability map (J-hat on a grid)")
     m.add_argument(
