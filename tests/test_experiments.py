@@ -107,3 +107,19 @@ def test_cached_cell_of_another_scenario_under_the_same_name_is_refused(tmp_path
     assert other[0].key == cells[0].key and other[0].fingerprint != cells[0].fingerprint
     with pytest.raises(ValueError, match="computed for another scenario, planner or step count"):
         run_sweep(other, tmp_path)
+
+
+def test_fingerprint_is_the_same_in_another_process():
+    spec = {"kind": "grid", "n": 5, "extra": object(), "w": np.float64(0.5)}
+    cell = cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)[0]
+    again = cells_for({"paper": Scenario.paper()}, {"g": {**spec, "extra": object()}}, [0], 2)[0]
+    assert cell.fingerprint == again.fingerprint
+    script = textwrap.dedent("""
+        import numpy as np
+        from uavobs import Scenario
+        from uavobs.experiments import cells_for
+        spec = {"kind": "grid", "n": 5, "extra": object(), "w": np.float64(0.5)}
+        print(cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)[0].fingerprint)
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == cell.fingerprint

@@ -82,8 +82,20 @@ class Cell:
             "seed": self.seed,
             "steps": self.steps,
         }
-        text = json.dumps(doc, sort_keys=True, default=repr)
+        text = json.dumps(doc, sort_keys=True, default=_stable_json)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _stable_json(obj: Any) -> Any:
+    """JSON stand-in for a spec value that is not JSON: numpy values by value, any other
+    object by its type (a repr may hold a memory address, different in every process)."""
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return f"<{type(obj).__module__}.{type(obj).__qualname__}>"
 
 
 def cells_for(
