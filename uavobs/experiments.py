@@ -87,15 +87,15 @@ class Cell:
 
 
 def _stable_json(obj: Any) -> Any:
-    """JSON stand-in for a spec value that is not JSON: numpy values by value, any other
-    object by its type (a repr may hold a memory address, different in every process)."""
-    import numpy as np
+    """JSON stand-in for a spec value that is not JSON: numpy values by value (as a saved run
+    writes them), any other object by its type (a repr may hold a memory address, different
+    in every process)."""
+    from uavobs.simulation import json_value
 
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return f"<{type(obj).__module__}.{type(obj).__qualname__}>"
+    try:
+        return json_value(obj)
+    except TypeError:
+        return f"<{type(obj).__module__}.{type(obj).__qualname__}>"
 
 
 def cells_for(

@@ -371,8 +371,9 @@ def reproduce(
     cells = cells_for({"paper": scenario}, PLANNERS, seed_list)
     say(f"closed loop: {len(cells)} runs ({len(PLANNERS)} planners x {seeds} seeds) in {runs_dir}")
     from uavobs.experiments import cell_path
+    from uavobs.simulation import Run
 
-    n_cached = sum(os.path.exists(cell_path(runs_dir, c) + ".json") for c in cells)
+    n_cached = sum(Run.is_complete(cell_path(runs_dir, c)) for c in cells)
     run_sweep(cells, runs_dir, jobs=jobs, scheduler=scheduler, progress=progress)
     runs = load_results(cells, runs_dir)
     by = {pn: [runs[c.key] for c in cells if c.planner_name == pn] for pn in PLANNERS}

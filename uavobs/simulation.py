@@ -158,7 +158,7 @@ class Run:
         data = buf.getvalue()
         doc = self._json()
         doc["npz_sha256"] = hashlib.sha256(data).hexdigest()
-        text = json.dumps(doc, indent=1, sort_keys=True, default=_json_value)
+        text = json.dumps(doc, indent=1, sort_keys=True, default=json_value)
         atomic_write_bytes(base + ".npz", data)
         atomic_write_text(base + ".json", text)
         return base + ".json", base + ".npz"
@@ -267,8 +267,9 @@ def _read_run_files(base: str) -> tuple[dict[str, Any], bytes]:
     return meta, data
 
 
-def _json_value(obj: Any) -> Any:
-    """JSON form of numpy scalars and arrays in a run's metadata."""
+def json_value(obj: Any) -> Any:
+    """JSON form of numpy scalars and arrays in a run's metadata (``json.dumps(default=)``);
+    TypeError for anything else."""
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):

@@ -10,7 +10,7 @@ from pymoo.termination.collection import TerminationCollection
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 
-__all__ = ["iterations_from_termination", "resolve_iterations"]
+__all__ = ["iterations_from_termination", "resolve_iterations", "default_termination_for"]
 
 
 def iterations_from_termination(termination: Any, pop_size: int) -> int | None:
@@ -57,3 +57,11 @@ def resolve_iterations(explicit: int | None, termination: Any, pop_size: int, mi
     if found is None:
         raise ValueError(missing)
     return found
+
+
+def default_termination_for(n_iter: int | None, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with ``termination=("n_gen", Tp + 1)`` when an explicit ``n_iter`` = Tp is
+    given and no termination is: such a run stops after Tp iterations (shared rule)."""
+    if n_iter is not None and kwargs.get("termination") is None:
+        kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
+    return kwargs

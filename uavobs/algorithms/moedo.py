@@ -61,12 +61,15 @@ from pymoo.core.problem import Problem
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
-from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_int
-from uavobs.algorithms._termination import iterations_from_termination, resolve_iterations
+from uavobs.algorithms._termination import (
+    default_termination_for,
+    iterations_from_termination,
+    resolve_iterations,
+)
 
 VARIANTS = ("paper", "matlab")
 
@@ -234,9 +237,7 @@ class MOEDO(Algorithm):
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
         check_int("n_iter", n_iter, 1, allow_none=True)
-        if n_iter is not None and kwargs.get("termination") is None:
-            # as NCMOWOA and MOPSO: an explicit Tp with no termination runs Tp iterations
-            kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
+        kwargs = default_termination_for(n_iter, kwargs)
         super().__init__(output=output if output is not None else MultiObjectiveOutput(), **kwargs)
         self.pop_size = int(pop_size)
         self.variant = variant

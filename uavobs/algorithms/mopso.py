@@ -19,13 +19,12 @@ from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
-from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.optimum import filter_optimum
 
 from uavobs._checks import check_int, check_real
-from uavobs.algorithms._termination import resolve_iterations
+from uavobs.algorithms._termination import default_termination_for, resolve_iterations
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
 #: Roulette probabilities are normalised, so any x > 0 gives the same draws.
@@ -426,8 +425,7 @@ class MOPSO(Algorithm):
             raise ValueError(
                 f"bound_handling must be one of {BOUND_HANDLING_RULES}, got {bound_handling!r}"
             )
-        if n_iter is not None and kwargs.get("termination") is None:
-            kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
+        kwargs = default_termination_for(n_iter, kwargs)
         super().__init__(output=output if output is not None else MultiObjectiveOutput(), **kwargs)
         self.bound_handling = bound_handling
         self.pop_size = int(pop_size)

@@ -34,14 +34,17 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.sampling.rnd import random as random_sample
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
-from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.display.output import Output
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
 from uavobs._checks import check_int, check_real
-from uavobs.algorithms._termination import iterations_from_termination, resolve_iterations
+from uavobs.algorithms._termination import (
+    default_termination_for,
+    iterations_from_termination,
+    resolve_iterations,
+)
 
 __all__ = [
     "NCMOWOA",
@@ -385,8 +388,7 @@ class NCMOWOA(Algorithm):
         """
         check_int("n_iter", n_iter, 1, allow_none=True)
         _check_options(pop_size, n_leaders, infeasible_leader, spiral_q, crowding_func)
-        if n_iter is not None and kwargs.get("termination") is None:
-            kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
+        kwargs = default_termination_for(n_iter, kwargs)
 
         super().__init__(output=output, **kwargs)
 
