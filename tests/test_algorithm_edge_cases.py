@@ -195,3 +195,132 @@ def test_array_engine_direct_evaluate_may_return_equality_constraints():
     np.testing.assert_array_equal(with_h.X, by_pymoo.X)
     np.testing.assert_array_equal(with_h.CV, by_pymoo.CV)
     assert with_h.CV.max() > 0  # H made some whales infeasible
+
+
+class Linear(Problem):
+    """min x0 + x1 + x2 on [0, 1]^3: the optimum is a corner, so clipping makes copies."""
+
+    def __init__(self) -> None:
+        super().__init__(n_var=3, n_obj=1, xl=0.0, xu=1.0)
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        out["F"] = x.sum(axis=1)
+
+
+@pytest.mark.parametrize("name", ["ncmowoa", "moedo", "mopso", "nsga2"])
+def test_single_objective_result_is_one_point_as_in_pymoo(name):
+    res = minimize(Linear(), get_algorithm(name, pop_size=20), ("n_gen", 30), seed=1)
+    assert res.X.shape == (3,) and res.F.shape == (1,)
+    assert res.F[0] == pytest.approx(res.X.sum())
+    assert np.all(res.pop.get("F")[:, 0] >= res.F[0])
+
+
+@pytest.mark.parametrize("cls", [NCMOWOA, MOEDO])
+def test_reported_front_lists_each_solution_once(cls):
+    # ZDT1's optimum lies on x_i = 0: clipping makes copies that stay in the archive
+    res = minimize(get_problem("zdt1", n_var=10), cls(pop_size=40), ("n_gen", 60), seed=2)
+    X_pop = res.pop.get("X")
+    assert len(np.unique(X_pop, axis=0)) < len(X_pop), "the archive should hold copies here"
+    assert len(np.unique(res.X, axis=0)) == len(res.X)
+    # every archive member on the first front is represented
+    front = {tuple(x) for x in res.X}
+    for x, f in zip(X_pop, res.pop.get("F"), strict=True):
+        if not np.any(np.all(res.pop.get("F") <= f, axis=1) & np.any(res.pop.get("F") < f, axis=1)):
+            assert tuple(x) in front
+
+
+def test_array_engine_reports_the_same_distinct_front():
+    problem = get_problem("zdt1", n_var=10)
+    res = minimize(problem, NCMOWOA(pop_size=40), ("n_gen", 60), seed=2)
+    arr = ncmowoa_arrays(problem, pop_size=40, n_iter=59, seed=2)
+    np.testing.assert_array_equal(arr.X[arr.opt], res.opt.get("X"))
+
+
+@pytest.mark.parametrize("crowding", ["2nn", "mnn"])
+def test_knn_crowding_survives_fronts_of_copies(crowding):
+    # pymoo's k-nearest-neighbour crowding fails on a front of copies of one point
+    res = minimize(
+        get_problem("sphere", n_var=3),
+        NCMOWOA(pop_size=10, crowding_func=crowding),
+        ("n_gen", 8),
+        seed=1,
+    )
+    assert res.X.shape == (3,) and np.isfinite(res.F[0])
+    arr = ncmowoa_arrays(
+        get_problem("sphere", n_var=3), pop_size=10, n_iter=7, seed=1, crowding_func=crowding
+    )
+    np.testing.assert_array_equal(arr.X[arr.opt[0]], res.X)
+
+
+@pytest.mark.parametrize("cls", OURS)
+def test_extending_a_checkpoint_with_a_new_termination_follows_its_horizon(cls):
+    import dill
+    from pymoo.termination.max_gen import MaximumGenerationTermination
+
+    algo = cls(pop_size=20)
+    minimize(get_problem("zdt1", n_var=5), algo, ("n_gen", 5), seed=3, copy_algorithm=False)
+    assert algo.max_iter == 4
+    algo = dill.loads(dill.dumps(algo))
+    assert algo.max_iter == 4  # a resumed checkpoint keeps its own horizon
+    algo.termination = MaximumGenerationTermination(40)
+    res = minimize(get_problem("zdt1", n_var=5), algo, copy_algorithm=False)
+    assert res.algorithm.evaluator.n_eval == 40 * 20 and res.algorithm.max_iter == 39
+    if cls is NCMOWOA:
+        # a = 2(1 - t/Tp) at the last iteration t = 38 of the new horizon, not 0
+        assert res.algorithm.a == pytest.approx(2 * (1 - 38 / 39))
+
+
+def test_tell_without_or_with_wrong_infills_is_a_clear_error():
+    from pymoo.core.evaluator import Evaluator
+
+    for cls in OURS:
+        algo = cls(pop_size=10)
+        algo.setup(get_problem("bnh"), termination=("n_gen", 5), seed=2)
+        pop = algo.ask()
+        Evaluator().eval(algo.problem, pop)
+        algo.tell(infills=pop)
+        algo.ask()
+        with pytest.raises(ValueError, match="infills"):
+            algo.tell()
+    algo = MOPSO(pop_size=10)
+    algo.setup(get_problem("bnh"), termination=("n_gen", 5), seed=2)
+    pop = algo.ask()
+    Evaluator().eval(algo.problem, pop)
+    algo.tell(infills=pop)
+    pop = algo.ask()[:6]
+    Evaluator().eval(algo.problem, pop)
+    with pytest.raises(ValueError, match="10 particles ask"):
+        algo.tell(infills=pop)
+
+
+def test_mopso_flies_pop_size_particles_from_a_larger_sampling():
+    problem = get_problem("zdt1", n_var=4)
+    sampling = np.random.default_rng(0).random((25, 4))
+    res = minimize(problem, MOPSO(pop_size=10, sampling=sampling), ("n_evals", 255), seed=1)
+    assert len(res.pop) == 10 and res.algorithm.max_iter == 25
+    assert res.algorithm.evaluator.n_eval == 25 + 10 * 23
+
+
+def test_missing_horizon_message_names_pymoos_default_termination():
+    for cls in OURS:
+        with pytest.raises(ValueError, match="pymoo's default"):
+            minimize(get_problem("zdt1", n_var=4), cls(pop_size=10), seed=1)
+
+
+def test_registry_nsga3_directions_fit_the_population_and_are_cached(capsys):
+    import time
+
+    from uavobs.algorithms._nsga3 import reference_directions
+
+    algo = get_algorithm("nsga3", pop_size=20)
+    minimize(get_problem("zdt1", n_var=4), algo, ("n_gen", 3), seed=1)
+    assert capsys.readouterr().out == ""  # no pymoo warning printed
+    assert algo.n_ref_dirs == 20 and len(algo.ref_dirs) == 20
+    assert get_algorithm("nsga3").n_ref_dirs == 50
+    first = reference_directions(3, 12)
+    t0 = time.perf_counter()
+    again = reference_directions(3, 12)
+    assert time.perf_counter() - t0 < 0.05
+    np.testing.assert_array_equal(first, again)
+    again[0, 0] = -1.0  # a copy: the cache is not changed through it
+    assert reference_directions(3, 12)[0, 0] != -1.0

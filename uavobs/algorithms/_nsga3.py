@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -13,9 +14,19 @@ __all__ = ["RegistryNSGA3", "reference_directions"]
 
 
 def reference_directions(n_obj: int, n_dirs: int) -> np.ndarray:
-    """``n_dirs`` directions: Das-Dennis for 2 objectives (Table 4), Riesz energy above."""
+    """``n_dirs`` directions: Das-Dennis for 2 objectives (Table 4), Riesz energy above.
+
+    The Riesz-energy directions (seed 1, so always the same) are computed once per
+    (n_obj, n_dirs) in a process and copied out: pymoo's optimisation of them takes
+    0.5-5 s, which would otherwise be paid at every setup of a Monte Carlo run.
+    """
     if n_obj == 2:
         return get_reference_directions("das-dennis", 2, n_partitions=n_dirs - 1)
+    return _energy_directions(int(n_obj), int(n_dirs)).copy()
+
+
+@functools.lru_cache(maxsize=32)
+def _energy_directions(n_obj: int, n_dirs: int) -> np.ndarray:
     return get_reference_directions("energy", n_obj, n_dirs, seed=1)
 
 

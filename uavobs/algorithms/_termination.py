@@ -10,7 +10,13 @@ from pymoo.termination.collection import TerminationCollection
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 
-__all__ = ["iterations_from_termination", "resolve_iterations", "default_termination_for"]
+__all__ = [
+    "iterations_from_termination",
+    "resolve_iterations",
+    "current_horizon",
+    "describe_termination",
+    "default_termination_for",
+]
 
 
 def iterations_from_termination(termination: Any, pop_size: int) -> int | None:
@@ -59,6 +65,37 @@ def resolve_iterations(explicit: int | None, termination: Any, pop_size: int, mi
     if found is None:
         raise ValueError(missing)
     return found
+
+
+def current_horizon(algorithm: Any, explicit: int | None, missing: str) -> int:
+    """Tp of ``algorithm``, kept in ``algorithm.max_iter`` and resolved again (`resolve_iterations`)
+    whenever ``algorithm.termination`` is another object than the one it was resolved for.
+
+    pymoo's recipe for extending a checkpointed run assigns a new ``algorithm.termination``
+    and calls ``minimize`` again without a new setup; the schedule then follows the new
+    limit instead of staying at the old one (which would run the extra generations with the
+    schedule already at its end). Pickling keeps the identity, so a resumed checkpoint with
+    its own termination keeps its Tp.
+    """
+    if algorithm.max_iter is None or algorithm.termination is not getattr(
+        algorithm, "_horizon_termination", None
+    ):
+        algorithm.max_iter = resolve_iterations(
+            explicit, algorithm.termination, algorithm.pop_size, missing
+        )
+        algorithm._horizon_termination = algorithm.termination
+    return algorithm.max_iter
+
+
+def describe_termination(termination: Any) -> str:
+    """A short name of ``termination`` for error messages."""
+    name = type(termination).__name__
+    if name.startswith("Default"):
+        return (
+            f"{name} (pymoo's default when none is given: a convergence test, whose "
+            "safety cap is not a horizon)"
+        )
+    return name
 
 
 def default_termination_for(n_iter: int | None, kwargs: dict[str, Any]) -> dict[str, Any]:

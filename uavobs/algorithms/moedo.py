@@ -66,11 +66,12 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_int
 from uavobs.algorithms._termination import (
+    current_horizon,
     default_termination_for,
+    describe_termination,
     iterations_from_termination,
-    resolve_iterations,
 )
-from uavobs.algorithms.ncmowoa import distinct_first
+from uavobs.algorithms.ncmowoa import distinct_first, optimum_rows
 
 VARIANTS = ("paper", "matlab")
 
@@ -193,13 +194,15 @@ def _winner_order(pop: Population) -> np.ndarray:
 
 
 def _first_front(pop: Population) -> Population:
-    """Feasible first front of ``pop`` (pymoo NDS), or its least infeasible member."""
+    """Feasible first front of ``pop`` (pymoo NDS), each distinct decision vector once (one
+    best with one objective, `optimum_rows`), or its least infeasible member."""
     feas = pop.get("FEAS")[:, 0].astype(bool)
     if not feas.any():
         return pop[[int(np.argmin(pop.get("CV")[:, 0]))]]
     feasible = pop[feas]
-    front = NonDominatedSorting().do(feasible.get("F").astype(float), only_non_dominated_front=True)
-    return feasible[front]
+    X, F = feasible.get("X").astype(float), feasible.get("F").astype(float)
+    front = NonDominatedSorting().do(F, only_non_dominated_front=True)
+    return feasible[optimum_rows(front, X, F)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -264,16 +267,8 @@ class MOEDO(Algorithm):
     def _setup(self, problem: Problem, **kwargs) -> None:
         if problem.xl is None or problem.xu is None or not problem.has_bounds():
             raise ValueError("MOEDO needs a problem with finite lower and upper bounds (xl, xu)")
-        self.max_iter = resolve_iterations(
-            self.max_iter_setting,
-            self.termination,
-            self.pop_size,
-            (
-                "MOEDO needs the number of iterations Tp: terminate with ('n_gen', G) or "
-                "('n_eval', E), or pass MOEDO(n_iter=Tp); got termination "
-                f"{type(self.termination).__name__}"
-            ),
-        )
+        self.max_iter = None
+        self._horizon()
         self.xl = np.asarray(problem.xl, dtype=float)
         self.xu = np.asarray(problem.xu, dtype=float)
 
@@ -298,6 +293,18 @@ class MOEDO(Algorithm):
                 self.problem, infills, n_survive=self.pop_size, random_state=self.random_state
             )
 
+    def _horizon(self) -> int:
+        """Tp from ``n_iter`` or the current termination (`current_horizon`)."""
+        return current_horizon(
+            self,
+            self.max_iter_setting,
+            (
+                "MOEDO needs the number of iterations Tp, and the termination "
+                f"{describe_termination(self.termination)} does not give one: terminate "
+                "with ('n_gen', G) or ('n_eval', E), or pass MOEDO(n_iter=Tp)."
+            ),
+        )
+
     def _infill(self) -> Population:
         X = self.pop.get("X").astype(float)
         if self.variant == "paper":
@@ -309,7 +316,8 @@ class MOEDO(Algorithm):
             winners = X[np.lexsort((F[:, 0], cv))]
             is_winner = np.all(self.memoryless == winners, axis=1)
         t = self.n_iter - 1  # generation 1 was the initial population
-        d = max(0.0, 1.0 - t / self.max_iter) if self.max_iter > 0 else 0.0
+        max_iter = self._horizon()
+        d = max(0.0, 1.0 - t / max_iter) if max_iter > 0 else 0.0
         r = draw_edo_random(self.random_state, len(winners))
         V = edo_step(
             winners,

@@ -24,7 +24,11 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.optimum import filter_optimum
 
 from uavobs._checks import check_int, check_real
-from uavobs.algorithms._termination import default_termination_for, resolve_iterations
+from uavobs.algorithms._termination import (
+    current_horizon,
+    default_termination_for,
+    describe_termination,
+)
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
 #: Roulette probabilities are normalised, so any x > 0 gives the same draws.
@@ -456,19 +460,26 @@ class MOPSO(Algorithm):
             raise ValueError("MOPSO needs finite lower and upper bounds (problem.xl, problem.xu)")
         self.xl = np.asarray(xl, dtype=float)
         self.xu = np.asarray(xu, dtype=float)
-        self.max_iter = resolve_iterations(
-            self.n_iter_requested,
-            self.termination,
-            self.pop_size,
-            (
-                "MOPSO's mutation schedule needs the number of iterations: use a termination "
-                "with a generation or evaluation limit, e.g. ('n_gen', G), or MOPSO(n_iter=T)."
-            ),
-        )
+        self.max_iter = None
+        self._horizon()
         self.repository = Population.empty()
         self.grid_lower = self.grid_width = None
         self.repository_labels = np.zeros(0, dtype=np.int64)
         self._repository_feasible = False
+
+    def _horizon(self) -> int:
+        """The number of iterations from ``n_iter`` or the current termination
+        (`current_horizon`)."""
+        return current_horizon(
+            self,
+            self.n_iter_requested,
+            (
+                "MOPSO's mutation schedule needs the number of iterations, and the "
+                f"termination {describe_termination(self.termination)} does not give one: "
+                "use a termination with a generation or evaluation limit, e.g. ('n_gen', G), "
+                "or MOPSO(n_iter=T)."
+            ),
+        )
 
     def _initialize_infill(self) -> Population:
         return self.initialization.do(
@@ -476,10 +487,14 @@ class MOPSO(Algorithm):
         )
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
-        self.pop = infills
-        self.pop.set("V", np.zeros((len(infills), self.problem.n_var)))
-        self.pbest = infills.copy()
+        if infills is None:
+            raise ValueError("MOPSO.tell needs the evaluated infills: tell(infills=pop)")
+        # every initial point may enter the repository; a larger sampling than pop_size
+        # (an array or Population given as ``sampling``) flies its first pop_size rows
         self._update_repository(infills)
+        self.pop = infills[: self.pop_size] if len(infills) > self.pop_size else infills
+        self.pop.set("V", np.zeros((len(self.pop), self.problem.n_var)))
+        self.pbest = self.pop.copy()
 
     def _infill(self) -> Population:
         rng = self.random_state
@@ -494,13 +509,18 @@ class MOPSO(Algorithm):
         X, V = enforce_bounds(X + V, V, self.xl, self.xu, self.bound_handling)
         # t = 0 for the first flight: the initial population is pymoo's generation 1
         t = self.n_iter - 2
-        X = mopso_mutation(X, self.xl, self.xu, t, self.max_iter, self.mutation_rate, rng)
+        X = mopso_mutation(X, self.xl, self.xu, t, self._horizon(), self.mutation_rate, rng)
         self._pending_V = V
         return Population.new(X=X, V=V)
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         if infills is None:
             raise ValueError("MOPSO follows ask-and-tell: advance needs the evaluated infills")
+        if len(infills) != len(self.pop):
+            raise ValueError(
+                f"MOPSO.tell: infills must be the {len(self.pop)} particles ask() gave, each "
+                f"evaluated, got {len(infills)}"
+            )
         if not infills.has("V"):
             # a caller built a new Population from the asked X: take the velocities we made
             infills.set("V", self._pending_V)

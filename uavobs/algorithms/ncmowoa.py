@@ -34,17 +34,22 @@ from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.sampling.rnd import random as random_sample
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
-from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
+from pymoo.operators.survival.rank_and_crowding.metrics import (
+    FuncionalDiversityMNN,
+    get_crowding_function,
+)
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.display.output import Output
+from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
 from uavobs._checks import check_int, check_real
 from uavobs.algorithms._termination import (
+    current_horizon,
     default_termination_for,
+    describe_termination,
     iterations_from_termination,
-    resolve_iterations,
 )
 
 __all__ = [
@@ -230,6 +235,22 @@ def distinct_rows(X: np.ndarray) -> np.ndarray:
     return np.sort(first)
 
 
+def optimum_rows(opt: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """The optimum reported to the user: ``opt`` (indices of the first front) with each
+    distinct decision vector once, in order of first occurrence; with one objective, the
+    single best one (the first minimum), as pymoo's ``filter_optimum`` gives.
+
+    The archive itself keeps its copies (the paper's NCESS does); only ``opt`` is
+    thinned, so ``res.X`` and ``res.F`` list each solution once, as NSGA-II's do.
+    """
+    opt = np.asarray(opt, dtype=np.int64)
+    if len(opt) > 1:
+        opt = opt[distinct_rows(X[opt])]
+    if F.shape[1] == 1 and len(opt) > 1:
+        opt = opt[[int(np.argmin(F[opt, 0]))]]
+    return opt
+
+
 def distinct_first(
     X: np.ndarray, n_survive: int, survive: Callable[[np.ndarray, int], np.ndarray]
 ) -> np.ndarray:
@@ -355,6 +376,37 @@ def archive_rank(
 CROWDING_FUNCTIONS = ("cd", "pcd", "pruning-cd", "ce", "mnn", "2nn")
 
 
+class FewDistinctSafe:
+    """A pymoo k-nearest-neighbour crowding metric ("mnn", "2nn") that survives fronts of
+    copies.
+
+    pymoo's ``FuncionalDiversityMNN`` tests the front size (n > n_obj) before it removes
+    duplicate objective vectors, so a front of many copies of at most n_obj distinct points
+    reaches its k-nearest-neighbour search with too few points and fails (NSGA-II rarely
+    meets it, its population being free of duplicates; NCESS keeps copies). Such a front
+    gets what pymoo gives a small front, infinite distance, for each distinct point, and 0
+    for its copies, as pymoo's duplicate filter does. Other fronts go to pymoo unchanged.
+    """
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+
+    def do(self, F: np.ndarray, n_remove: int = 0, **kwargs: Any) -> np.ndarray:
+        n, m = F.shape
+        if n > m:
+            copy = find_duplicates(F, epsilon=1e-32)
+            if n - int(copy.sum()) <= m:
+                return np.where(copy, 0.0, np.inf)
+        return self.inner.do(F, n_remove=n_remove, **kwargs)
+
+
+def crowding_function(name: Any) -> Any:
+    """pymoo's crowding metric ``name`` (``get_crowding_function``), made safe on fronts of
+    copies where pymoo's is not (`FewDistinctSafe`)."""
+    crowding = get_crowding_function(name)
+    return FewDistinctSafe(crowding) if isinstance(crowding, FuncionalDiversityMNN) else crowding
+
+
 def _check_options(
     pop_size: int, n_leaders: int, infeasible_leader: str, spiral_q: float, crowding_func: str
 ) -> None:
@@ -468,10 +520,11 @@ class NCMOWOA(Algorithm):
         # off (Survival.do then goes straight to RankAndCrowding._do). The split itself is
         # done in `_ncess` on cached arrays, as Survival.do would do it.
         self.survival = RankAndCrowding(crowding_func=crowding_func)
+        self.survival.crowding_func = crowding_function(crowding_func)
         self.survival.filter_infeasible = False
 
         self._nds = NonDominatedSorting()
-        self._crowding = get_crowding_function(crowding_func)
+        self._crowding = crowding_function(crowding_func)
 
         # the WOA coefficient used for the latest infill (for inspection)
         self.a: float | None = None
@@ -482,13 +535,17 @@ class NCMOWOA(Algorithm):
     # ------------------------------------------------------------------------------------
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
-        self.max_iter = resolve_iterations(
+        self.max_iter = None
+        self._horizon()
+
+    def _horizon(self) -> int:
+        """Tp from ``n_iter`` or the current termination (`current_horizon`)."""
+        return current_horizon(
+            self,
             self.n_iter_requested,
-            self.termination,
-            self.pop_size,
             (
                 "NCMOWOA needs the number of WOA iterations Tp for its a-schedule "
-                f"a = 2(1 - t/Tp), and the termination {type(self.termination).__name__} "
+                f"a = 2(1 - t/Tp), and the termination {describe_termination(self.termination)} "
                 "does not give one: pass termination=('n_gen', Tp + 1) or ('n_eval', E), "
                 "or NCMOWOA(n_iter=Tp)."
             ),
@@ -506,7 +563,7 @@ class NCMOWOA(Algorithm):
         X, _, _, _, _, leader = self._archive()
         n, d = X.shape
         # generation 1 is the initial population, so the first WOA iteration is t = 0
-        self.a = a_schedule(self.n_iter - 2, self.max_iter)
+        self.a = a_schedule(self.n_iter - 2, self._horizon())
         r1, r2, p, l, rand_idx = woa_draws(self.random_state, n, d)
         xl, xu = self.problem.bounds()
         X_new = woa_step(X, leader, self.a, r1, r2, p, l, rand_idx, self.spiral_q, xl, xu)
@@ -514,7 +571,8 @@ class NCMOWOA(Algorithm):
         return Population([Individual(X=X_new[i].copy()) for i in range(n)])
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
-        assert infills is not None, "NCMOWOA uses ask-and-tell: tell(infills=...) is required"
+        if infills is None:
+            raise ValueError("NCMOWOA.tell needs the evaluated infills: tell(infills=pop)")
         X0, F0, cv0, feas0 = self._archive()[:4]
         X1, F1, cv1, feas1 = population_arrays(infills)
         merged = Population.merge(self.pop, infills)
@@ -530,8 +588,10 @@ class NCMOWOA(Algorithm):
         self._rank(self.pop, X[idx], F[idx], cv[idx], feas[idx])
 
     def _set_optimum(self) -> None:
-        # the first front of the feasible members (rank 0), else the least infeasible one
-        self.opt = self.pop[self._archive()[4]]
+        # the first front of the feasible members (rank 0), each distinct solution once,
+        # else the least infeasible one
+        X, F, _, _, opt, _ = self._archive()
+        self.opt = self.pop[optimum_rows(opt, X, F)]
 
     @property
     def leader(self) -> np.ndarray:
@@ -683,8 +743,8 @@ def ncmowoa_arrays(
     pop_size, n_iter, n_leaders = int(pop_size), int(n_iter), int(n_leaders)
     rs = np.random.default_rng(seed)
     nds = NonDominatedSorting()
-    survival_crowding = get_crowding_function(crowding_func)
-    leader_crowding = get_crowding_function(crowding_func)
+    survival_crowding = crowding_function(crowding_func)
+    leader_crowding = crowding_function(crowding_func)
     xl, xu = problem.bounds()
     has_constraints = problem.has_constraints()
 
@@ -736,4 +796,4 @@ def ncmowoa_arrays(
             leader_feasibility_first,
             infeasible_leader,
         )
-    return NCMOWOAArrays(X=X, F=F, G=G, CV=cv, opt=opt, n_eval=n_eval)
+    return NCMOWOAArrays(X=X, F=F, G=G, CV=cv, opt=optimum_rows(opt, X, F), n_eval=n_eval)

@@ -65,7 +65,9 @@ def _nsga3(pop_size: int, **kw: Any) -> Algorithm:
 
     from uavobs.algorithms._nsga3 import RegistryNSGA3, reference_directions
 
-    n_dirs = kw.pop("n_ref_dirs", 50)
+    # Table 4's 50 directions, but never more than the population (pymoo prints a warning
+    # for pop_size < number of directions)
+    n_dirs = kw.pop("n_ref_dirs", min(50, pop_size))
     n_obj = kw.pop("n_obj", None)
     kw.setdefault("mutation", PM(prob=1.0, prob_var=0.1, eta=20))  # Table 4: mutation 0.1
     if "ref_dirs" in kw or n_obj is not None:
