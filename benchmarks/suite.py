@@ -25,6 +25,7 @@ import datetime as _dt
 import functools
 import os
 import platform
+import re
 import shlex
 import sys
 import tempfile
@@ -584,12 +585,36 @@ def parse_algorithm(spec: str) -> tuple[str, dict[str, Any]]:
     for opt in options:
         key, sep, value = opt.partition("=")
         if not sep or not key:
-            raise SystemExit(f"algorithm option {opt!r} of {spec!r}: expected KEY=VALUE")
+            raise ValueError(f"algorithm option {opt!r} of {spec!r}: expected KEY=VALUE")
+        if key == "pop_size":
+            raise ValueError(f"algorithm option pop_size of {spec!r}: use --pop-size")
         try:
             kwargs[key] = json.loads(value)
         except ValueError:
             kwargs[key] = value
     return name, kwargs
+
+
+def check_algorithm(spec: str) -> None:
+    """ValueError unless ``spec`` names a registry algorithm with options its constructor
+    takes and accepts (`get_algorithm` checks names and values)."""
+    name, kwargs = parse_algorithm(spec)
+    try:
+        get_algorithm(name, pop_size=POP_SIZE, **kwargs)
+    except TypeError as exc:
+        raise ValueError(f"{spec}: {exc}") from None
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2), as the uavobs CLI."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        _fail(message)
+
+
+def _fail(message: str) -> None:
+    print(f"suite.py: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
 
 
 def _names(values: Sequence[str] | None, valid: Sequence[str], what: str) -> list[str] | None:
@@ -598,13 +623,13 @@ def _names(values: Sequence[str] | None, valid: Sequence[str], what: str) -> lis
     out = [v.strip().lower() for item in values for v in item.split(",") if v.strip()]
     bad = [v for v in out if v.split(":")[0] not in valid]
     if bad:
-        raise SystemExit(f"unknown {what}: {', '.join(bad)} (choose from {', '.join(valid)})")
+        _fail(f"unknown {what}: {', '.join(bad)} (choose from {', '.join(valid)})")
     return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the suite from the command line, write the Markdown and CSV, print elapsed time."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = _Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="ZDT1, ZDT3, BNH, MW2 and 3 seeds")
     ap.add_argument("--seeds", type=int, default=None, help=f"seeds 1..N (default {N_SEEDS})")
     ap.add_argument("--problems", nargs="+", default=None, help="suite names, e.g. zdt1 mw2")
@@ -625,6 +650,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         list(QUICK_PROBLEMS) if args.quick else list(PROBLEMS)
     )
     algorithms = _names(args.algorithms, list(ALGORITHMS), "algorithm") or list(ALGORITHMS)
+    for spec in algorithms:
+        try:
+            check_algorithm(spec)
+        except ValueError as exc:
+            _fail(str(exc))
+    if args.name is not None and not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", args.name):
+        _fail(f"--name: must be a file stem of letters, digits, '_', '.', '-', got {args.name!r}")
     n_seeds = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick else N_SEEDS)
     if n_seeds < 1 or args.jobs < 1 or args.n_eval < 1 or args.pop_size < 4:
         ap.error("--seeds, --jobs, --n-eval must be >= 1 and --pop-size >= 4")

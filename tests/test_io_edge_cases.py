@@ -221,3 +221,77 @@ def test_state_process_noise_bias_variance_is_in_square_degrees_in_toml(tmp_path
     p = tmp_path / "s.toml"
     p.write_text("state_process_noise = [0, 0, 1]\n")
     assert Scenario.from_toml(p).state_process_noise[2] == pytest.approx(math.radians(1.0) ** 2)
+
+
+def test_write_set_lands_whole_or_not_at_all(tmp_path, monkeypatch):
+    from uavobs._io import atomic_write_files
+
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    atomic_write_files({a: "old a", b: "old b"})
+    calls = []
+
+    def failing_fsync(fd):
+        calls.append(fd)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", failing_fsync)
+    with pytest.raises(OSError, match="No space"):
+        atomic_write_files({a: "new a", b: "new b"})
+    monkeypatch.undo()
+    assert (a.read_text(), b.read_text()) == ("old a", "old b")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]  # no .tmp left
+    (tmp_path / "c.txt").mkdir()
+    with pytest.raises(ValueError, match="a folder has that name"):
+        atomic_write_files({a: "newer a", tmp_path / "c.txt": "c"})
+    assert a.read_text() == "old a"
+
+
+def test_simulate_refuses_a_run_name_taken_by_a_folder_before_writing(tmp_path, capsys):
+    (tmp_path / "run_moo1_grid_seed0_summary.txt").mkdir()
+    argv = ["simulate", "--algorithm", "grid", "--steps", "1", "--quiet", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "a folder has that name" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["run_moo1_grid_seed0_summary.txt"]
+
+
+def test_out_folder_that_takes_no_files_is_refused_before_work(capsys):
+    assert main(["map", "--resolution", "45", "--quiet", "--out", "/proc"]) == 2
+    assert "--out: cannot write files in folder '/proc'" in capsys.readouterr().err
+
+
+def test_scheduler_address_needs_tcp_host_and_port(capsys):
+    for bad in ["inproc://x", "tcp://127.0.0.1:99999", "tcp://host", "tls://h:1"]:
+        assert main(["reproduce", "--quick", "--scheduler", bad, "--quiet"]) == 2
+        assert "port in [1, 65535]" in capsys.readouterr().err
+
+
+def test_error_rate_range_is_open_at_both_ends(capsys):
+    for bad in ["0", "1", "nan"]:
+        assert main(["map", "--error-rate", bad]) == 2
+        assert "allowed (0, 1)" in capsys.readouterr().err
+
+
+def test_api_arguments_are_checked_by_name(two_runs):
+    from uavobs.simulation import streams
+
+    with pytest.raises(ValueError, match="seed: must be an integer >= 0"):
+        streams(-1)
+    with pytest.raises(ValueError, match="seed"):
+        streams(1.5)
+    with pytest.raises(ValueError, match="k: must be an integer in"):
+        two_runs[0].state(1.5)
+    with pytest.raises(ValueError, match="steps"):
+        simulate(Scenario.paper(), GridPlanner(n=5), steps=True)
+    with pytest.raises(TypeError, match="progress"):
+        simulate(Scenario.paper(), GridPlanner(n=5), steps=1, progress=5)
+
+
+def test_load_names_a_json_without_its_scenario(tmp_path, two_runs):
+    base = tmp_path / "r"
+    two_runs[0].save(base)
+    doc = json.loads((tmp_path / "r.json").read_text())
+    del doc["scenario"]
+    (tmp_path / "r.json").write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match="no scenario"):
+        Run.load(base)

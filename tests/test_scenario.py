@@ -1,4 +1,5 @@
 import math
+import os
 
 import numpy as np
 import pytest
@@ -113,8 +114,12 @@ def test_bad_field_message_gives_range():
         ("bias = 120\n", "bias: must be in \\[-90, 90\\] deg"),
         ("[table]\nx = 1\n", "unknown key\\(s\\) table"),
         ("mmd_samples = 1.5\n", "mmd_samples"),
-        ("bearing_noise_std = 0\n", "bearing_noise_std: must be in \\(0, 30\\] deg"),
+        ("bearing_noise_std = 0\n", "bearing_noise_std: must be in \\[1e-6, 30\\] deg"),
         ("dt = nan\n", "dt: must be finite"),
+        ("bias = 1" + "0" * 400 + "\n", "bias: must be finite"),
+        ("turn_rate_bounds = [-1, 1" + "0" * 400 + "]\n", "turn_rate_bounds: must be finite"),
+        ("bearing_noise_std = 1e-300\n", "bearing_noise_std: must be in"),
+        ("[scenario]\ndt = 1\n[other]\nx = 1\n", "only table.*other"),
     ],
 )
 def test_bad_toml(tmp_path, text, match):
@@ -135,3 +140,23 @@ def test_shipped_example_is_the_paper_scenario():
     root = Path(__file__).parent.parent / "examples"
     assert Scenario.from_toml(root / "paper.toml") == Scenario.paper()
     assert Scenario.from_toml(root / "low_noise_short.toml").n_steps == 120
+
+
+def test_from_toml_reads_only_a_bounded_regular_file(tmp_path):
+    with pytest.raises(ValueError, match="not a regular file"):
+        Scenario.from_toml("/dev/zero")
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="not a regular file"):
+        Scenario.from_toml(fifo)  # would block in open() without a writer
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * 1_000_001 + "\n")
+    with pytest.raises(ValueError, match="more than the 1000000"):
+        Scenario.from_toml(big)
+    with pytest.raises(TypeError, match="path: expected a file path"):
+        Scenario.from_toml(None)
+
+
+def test_replace_rejects_unknown_fields_by_name():
+    with pytest.raises(ValueError, match="unknown field\\(s\\) bogus"):
+        Scenario.paper().replace(bogus=1)

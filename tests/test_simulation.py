@@ -131,7 +131,7 @@ def test_run_state_reproduces_the_step_problem(scenario):
     plan = GridPlanner(objective="mmd", n=9).plan(st)
     np.testing.assert_array_equal(plan.control, run.controls[2])
     assert plan.j_hat == run.j_hat[2]
-    with pytest.raises(ValueError, match="k: must be in"):
+    with pytest.raises(ValueError, match="k: must be an integer in"):
         run.state(4)
 
 

@@ -168,7 +168,7 @@ def test_algorithm_options_in_a_name(suite):
     assert suite.parse_algorithm("ncmowoa:infeasible_leader=front")[1] == {
         "infeasible_leader": "front"
     }
-    with pytest.raises(SystemExit, match="KEY=VALUE"):
+    with pytest.raises(ValueError, match="KEY=VALUE"):
         suite.parse_algorithm("ncmowoa:eliminate_duplicates")
     row = suite.run_one("zdt1", "ncmowoa:eliminate_duplicates=true", 1, n_eval=400, pop_size=20)
     assert row["algorithm"] == "ncmowoa:eliminate_duplicates=true" and row["feasible"]
@@ -212,3 +212,28 @@ def test_mw3_reference_is_the_true_front(suite):
         ref_dirs=np.column_stack([np.linspace(0, 1, 200), np.zeros(200)])
     )
     assert any(np.any(np.all(front <= r - 1e-9, axis=1)) for r in pymoo)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--algorithms", "ncmowoa:foo=1"], "unknown option(s) foo"),
+        (["--algorithms", "ncmowoa:eliminate_duplicates=maybe"], "must be true or false"),
+        (["--algorithms", "ncmowoa:pop_size=-3"], "use --pop-size"),
+        (["--algorithms", "ncmowoa:spiral_q=-1"], "spiral_q"),
+        (["--algorithms", "ncmowoa:spiral_q=nan"], "spiral_q"),
+        (["--algorithms", "nsga3:n_ref_dirs=0"], "n_ref_dirs"),
+        (["--algorithms", "ncmowoa:=1"], "KEY=VALUE"),
+        (["--algorithms", "whale"], "unknown algorithm"),
+        (["--problems", "tnk"], "unknown problem"),
+        (["--name", "../../escape"], "--name: must be a file stem"),
+        (["--seeds", "x"], "invalid int value"),
+    ],
+)
+def test_bad_arguments_are_one_line_and_exit_2(suite, capsys, tmp_path, argv, message):
+    with pytest.raises(SystemExit) as exc:
+        suite.main([*argv, "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert list(tmp_path.iterdir()) == []

@@ -9,6 +9,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 from collections.abc import Sequence
 
 __all__ = ["main"]
@@ -23,22 +24,53 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _float_list(name: str, text: str, lo: float, hi: float, lo_open: bool = False) -> list[float]:
+def _interval(lo: float, hi: float, lo_open: bool, hi_open: bool) -> str:
+    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def _float_list(
+    name: str, text: str, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False
+) -> list[float]:
+    allowed = _interval(lo, hi, lo_open, hi_open)
     out = []
     for part in text.split(","):
         try:
             v = float(part)
         except ValueError:
             raise UsageError(
-                f"{name}: '{part}' is not a number (allowed: comma-separated "
-                f"numbers in {'(' if lo_open else '['}{lo:g}, {hi:g}])"
+                f"{name}: '{part}' is not a number (allowed: comma-separated numbers in {allowed})"
             ) from None
-        if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
-            raise UsageError(
-                f"{name}: {part} is out of range; allowed {'(' if lo_open else '['}{lo:g}, {hi:g}]"
-            )
+        if (
+            not math.isfinite(v)
+            or v < lo
+            or v > hi
+            or (lo_open and v == lo)
+            or (hi_open and v == hi)
+        ):
+            raise UsageError(f"{name}: {part} is out of range; allowed {allowed}")
         out.append(v)
     return out
+
+
+def _one_float(
+    name: str, text: str, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False
+) -> float:
+    values = _float_list(name, text, lo, hi, lo_open, hi_open)
+    if len(values) != 1:
+        raise UsageError(
+            f"{name}: expected one number in {_interval(lo, hi, lo_open, hi_open)}, "
+            f"got {len(values)} values"
+        )
+    return values[0]
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Help with each option's default, where it has one worth showing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -47,7 +79,11 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p.add_argument("--version", action="version", version=f"uavobs {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    m = sub.add_parser("map", help="Fig. 9/10 observability map (J-hat on a grid)")
+    m = sub.add_parser(
+        "map",
+        formatter_class=_Help,
+        help="Fig. 9/10 observability map (J-hat on a grid)",
+    )
     m.add_argument(
         "--process-std",
         default="3",
@@ -64,7 +100,11 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", default="out", help="output folder")
     m.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    s = sub.add_parser("simulate", help="one closed-loop run (Fig. 8) with Figs. 11-12")
+    s = sub.add_parser(
+        "simulate",
+        formatter_class=_Help,
+        help="one closed-loop run (Fig. 8) with Figs. 11-12",
+    )
     s.add_argument("--model", default="moo1", help="moo1 (MMD), moo2 (separation), moo3 (Fisher)")
     s.add_argument(
         "--algorithm",
@@ -80,9 +120,17 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out/simulate", help="output folder")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    r = sub.add_parser("reproduce", help="Tables 3 and 5, Figs. 13-15 with Monte Carlo")
+    r = sub.add_parser(
+        "reproduce",
+        formatter_class=_Help,
+        help="Tables 3 and 5, Figs. 13-15 with Monte Carlo",
+    )
     r.add_argument("--seeds", default="10", help="Monte Carlo seeds per planner (1..1000)")
-    r.add_argument("--quick", action="store_true", help="3 seeds, smaller GD/IGD reference")
+    r.add_argument(
+        "--quick",
+        action="store_true",
+        help="at most 3 seeds (caps --seeds), smaller GD/IGD reference",
+    )
     r.add_argument("--jobs", default="2", help="local worker processes (1..256)")
     r.add_argument("--scheduler", default=None, help="dask scheduler address tcp://host:port")
     r.add_argument("--out", default="out/reproduce", help="output folder")
@@ -90,26 +138,20 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _one_float(name: str, text: str, lo: float, hi: float, lo_open: bool = False) -> float:
-    values = _float_list(name, text, lo, hi, lo_open)
-    if len(values) != 1:
-        raise UsageError(
-            f"{name}: expected one number in {'(' if lo_open else '['}{lo:g}, {hi:g}], "
-            f"got {len(values)} values"
-        )
-    return values[0]
-
-
 def _out_dir(path: str) -> str:
     """Create the output folder (or check it) before any work, so a bad --out costs nothing."""
     if not path.strip():
-        raise UsageError("--out: must be a folder path, got ''")
+        raise UsageError(f"--out: must be a folder path, got {path!r}")
     try:
         os.makedirs(path, exist_ok=True)
     except OSError as exc:
         raise UsageError(f"--out: cannot create folder {path!r}: {exc.strerror}") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f"--out: folder {path!r} is not writable")
+    # try a file: os.access says yes to root for folders such as /proc that take no files
+    try:
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".uavobs-probe-"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"--out: cannot write files in folder {path!r}: {exc.strerror}") from None
     return path
 
 
@@ -127,7 +169,7 @@ def _cmd_map(a: argparse.Namespace) -> int:
     import numpy as np
     from tqdm import tqdm
 
-    from uavobs._io import atomic_write_bytes, atomic_write_text
+    from uavobs._io import atomic_write_files
     from uavobs.observability import observability_map
     from uavobs.plots import plot_observability_maps
 
@@ -138,9 +180,7 @@ def _cmd_map(a: argparse.Namespace) -> int:
     seed = _int("--seed", a.seed, 0, 2**63 - 1)
     lam = _one_float("--expansion", a.expansion, 0.0, 1e4, lo_open=True)
     beta = _one_float("--kernel-width", a.kernel_width, 0.0, 1e6, lo_open=True)
-    rate = _one_float("--error-rate", a.error_rate, 0.0, 1.0, lo_open=True)
-    if rate >= 1.0:
-        raise UsageError(f"--error-rate: must be in (0, 1), got {a.error_rate}")
+    rate = _one_float("--error-rate", a.error_rate, 0.0, 1.0, lo_open=True, hi_open=True)
     bound = _one_float("--kernel-bound", a.kernel_bound, 0.0, 1e6, lo_open=True)
     if len(stds) > 8:
         raise UsageError(f"--process-std: at most 8 values, got {len(stds)}")
@@ -179,11 +219,10 @@ def _cmd_map(a: argparse.Namespace) -> int:
             w.writerow([f"{x:g}", f"{y:g}", f"{j:.6g}", f"{mp.process_std:g}", f"{bstd:g}"])
     csv_path = os.path.join(a.out, "observability_map.csv")
     png_path = os.path.join(a.out, "observability_map.png")
-    atomic_write_text(csv_path, buf.getvalue())
     fig = plot_observability_maps(maps)
     png = io.BytesIO()
     fig.savefig(png, format="png", dpi=120)
-    atomic_write_bytes(png_path, png.getvalue())
+    atomic_write_files({csv_path: buf.getvalue(), png_path: png.getvalue()})
     for mp in maps:
         print(
             f"process std {mp.process_std:g} m, bearing std {bstd:g} deg: "
@@ -223,21 +262,19 @@ def _planner(model: str, algorithm: str):
     return ParetoPlanner(algorithm=algorithm, objective=model)
 
 
-def _save_fig(fig, path: str) -> None:
+def _png(fig) -> bytes:
     import matplotlib.pyplot as plt
-
-    from uavobs._io import atomic_write_bytes
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
 
 
 def _cmd_simulate(a: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from uavobs._io import atomic_write_text
+    from uavobs._io import atomic_write_files
     from uavobs.plots import plot_estimation, plot_trajectory_and_turn_rate
     from uavobs.simulation import FILTERS, simulate
 
@@ -267,9 +304,10 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     bar.close()
     suffix = "" if a.filter == "ekf" else f"_{a.filter}"
     base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
-    run.save(base)
-    # every file of the run carries its name, so runs sharing --out never overwrite each other
-    _save_fig(plot_trajectory_and_turn_rate(run), f"{base}_fig11_trajectory.png")
+    # every file of the run carries its name, so runs of other models, algorithms, seeds or
+    # filters sharing --out never overwrite each other; the five files land as one set
+    files = run.files(base)
+    files[f"{base}_fig11_trajectory.png"] = _png(plot_trajectory_and_turn_rate(run))
     pcrlb = None
     try:
         from uavobs.pcrlb import pcrlb_localization
@@ -277,7 +315,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         pcrlb = pcrlb_localization(run)
     except ImportError:
         pass
-    _save_fig(plot_estimation(run, pcrlb=pcrlb), f"{base}_fig12_estimation.png")
+    files[f"{base}_fig12_estimation.png"] = _png(plot_estimation(run, pcrlb=pcrlb))
     s = run.summary()
     text = "\n".join(
         [
@@ -291,7 +329,8 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
             f"observability {s['itae_observability'] / 1e3:.3f}",
         ]
     )
-    atomic_write_text(f"{base}_summary.txt", text + "\n")
+    files[f"{base}_summary.txt"] = (text + "\n").encode("utf-8")
+    atomic_write_files(files)
     print(text)
     print(f"wrote {base}.json, .npz, _summary.txt, _fig11_trajectory.png, _fig12_estimation.png")
     return 0
@@ -304,10 +343,14 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
 
     seeds = _int("--seeds", a.seeds, 1, 1000)
     jobs = _int("--jobs", a.jobs, 1, 256)
-    if a.scheduler is not None and not re.fullmatch(r"(tcp|tls|inproc)://[^\s/]+", a.scheduler):
-        raise UsageError(
-            f"--scheduler: expected an address like tcp://host:port, got {a.scheduler!r}"
-        )
+    if a.scheduler is not None:
+        # tcp only: a tls:// scheduler needs a security configuration this CLI cannot take
+        m = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+):(\d+)", a.scheduler)
+        if m is None or not 1 <= int(m.group(2)) <= 65535:
+            raise UsageError(
+                "--scheduler: expected an address tcp://host:port with a port in "
+                f"[1, 65535], got {a.scheduler!r}"
+            )
     _out_dir(a.out)
     show = not a.quiet and sys.stderr.isatty()
     bar = tqdm(total=None, desc="runs", unit="run", disable=not show)

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from uavobs._io import atomic_write_bytes, atomic_write_text
+from uavobs._io import atomic_write_files
 from uavobs.experiments import cells_for, load_results, run_sweep
 from uavobs.scenario import Scenario
 
@@ -389,13 +389,13 @@ def _fmt_stats(st: dict[str, float], scale: float = 1.0, digits: int = 3) -> str
     )
 
 
-def _save_fig(fig, path: str) -> None:
+def _png(fig) -> bytes:
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:
@@ -520,7 +520,8 @@ def reproduce(
     fq = front_quality(
         by["moo1_ncmowoa"][0], fq_steps, PAPER_ALGOS, alg_seeds, grid_n, progress=say
     )
-    atomic_write_text(os.path.join(out_dir, "front_quality.csv"), _csv(fq))
+    # the report's files are written together at the end (`atomic_write_files`)
+    files: dict[str, bytes | str] = {os.path.join(out_dir, "front_quality.csv"): _csv(fq)}
 
     def fq_values(alg, key):
         return np.array([r[key] for r in fq if r["algorithm"] == alg], dtype=float)
@@ -643,24 +644,23 @@ def reproduce(
         f"reused from {runs_dir}."
     )
     report = "\n".join(lines) + "\n"
-    atomic_write_text(os.path.join(out_dir, "report.md"), report)
-    atomic_write_text(os.path.join(out_dir, "table3.csv"), _csv(table3_rows))
-    atomic_write_text(os.path.join(out_dir, "table5.csv"), _csv(table5_rows))
+    files[os.path.join(out_dir, "report.md")] = report
+    files[os.path.join(out_dir, "table3.csv")] = _csv(table3_rows)
+    files[os.path.join(out_dir, "table5.csv")] = _csv(table5_rows)
 
     # ---------------------------------------------------------------- figures
-    _save_fig(
+    files[os.path.join(out_dir, "fig13_moo1_vs_moo2.png")] = _png(
         plot_comparison(
             {"MOO1": by["moo1_ncmowoa"], "MOO2": by["moo2_ncmowoa"], "MOO3": moo3},
             "Fig. 13: MOO1 vs MOO2 (and MOO3), NCMOWOA",
-        ),
-        os.path.join(out_dir, "fig13_moo1_vs_moo2.png"),
+        )
     )
-    _save_fig(
-        plot_comparison(alg_runs, "Fig. 14: algorithms on MOO1", with_estimates=False),
-        os.path.join(out_dir, "fig14_algorithms.png"),
+    files[os.path.join(out_dir, "fig14_algorithms.png")] = _png(
+        plot_comparison(alg_runs, "Fig. 14: algorithms on MOO1", with_estimates=False)
     )
     itae_table = {a: {k: [_metric(r, k) for r in alg_runs[a]] for k in keys} for a in PAPER_ALGOS}
-    _save_fig(plot_itae_bars(itae_table, keys), os.path.join(out_dir, "fig15_itae.png"))
+    files[os.path.join(out_dir, "fig15_itae.png")] = _png(plot_itae_bars(itae_table, keys))
+    atomic_write_files(files)
     return {
         "report": report,
         "table3": table3_rows,

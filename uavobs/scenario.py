@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import stat
 import tomllib
 from dataclasses import dataclass
 from typing import Any
@@ -18,6 +19,9 @@ import numpy as np
 from uavobs._io import atomic_write_text
 
 __all__ = ["Scenario", "ANGLE_FIELDS", "MAX_STEPS"]
+
+MAX_SCENARIO_BYTES = 1_000_000
+"""Largest scenario TOML file `Scenario.from_toml` reads [bytes]."""
 
 MAX_STEPS = 1_000_000
 """Largest number of closed-loop steps round(duration / dt) a scenario may ask for."""
@@ -237,10 +241,11 @@ class Scenario:
             _check_real(
                 "bearing_noise_std",
                 self.bearing_noise_std,
-                0,
+                # a positive floor: the EKF needs R = std² > 0, which a std below ~1e-154
+                # rad would underflow to 0
+                math.radians(1e-6),
                 math.radians(30),
-                lo_open=True,
-                rng="(0, 30] deg",
+                rng="[1e-6, 30] deg",
                 angle=True,
             ),
         )
@@ -355,7 +360,14 @@ class Scenario:
         return math.atan2(dy, dx)
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again); unknown names are rejected."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ValueError(
+                f"scenario: unknown field(s) {', '.join(unknown)}; "
+                f"fields are {', '.join(sorted(names))}"
+            )
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ TOML
@@ -402,16 +414,39 @@ class Scenario:
                     f"{k}: expected a number or a list of numbers, got {type(v).__name__} {v!r}"
                 )
             if degrees:
-                v = _convert(k, v, math.radians)
+                try:
+                    v = _convert(k, v, math.radians)
+                except OverflowError:  # an int too large for a float, in an angle field
+                    raise ValueError(
+                        f"{k}: must be finite, got a number too large for a float"
+                    ) from None
             kwargs[k] = tuple(v) if isinstance(v, list) else v
         return cls(**kwargs)
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike) -> Scenario:
         """Load a scenario from a TOML file (keys = field names, angles in degrees)."""
+        if not isinstance(path, str | os.PathLike):
+            raise TypeError(f"path: expected a file path, got {type(path).__name__} {path!r}")
         try:
+            # a regular file of bounded size: /dev/zero would be read without end and a
+            # FIFO without a writer would block in open()
+            st = os.stat(path)
+            if not stat.S_ISREG(st.st_mode):
+                raise ValueError(f"scenario file {os.fspath(path)}: not a regular file")
+            if st.st_size > MAX_SCENARIO_BYTES:
+                raise ValueError(
+                    f"scenario file {os.fspath(path)}: {st.st_size} bytes, more than the "
+                    f"{MAX_SCENARIO_BYTES} a scenario may have"
+                )
             with open(path, "rb") as fh:
-                data = tomllib.load(fh)
+                text = fh.read(MAX_SCENARIO_BYTES + 1)
+            if len(text) > MAX_SCENARIO_BYTES:
+                raise ValueError(
+                    f"scenario file {os.fspath(path)}: more than the {MAX_SCENARIO_BYTES} "
+                    "bytes a scenario may have"
+                )
+            data = tomllib.loads(text.decode("utf-8"))
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"scenario file {os.fspath(path)}: invalid TOML: {exc}") from None
         except UnicodeDecodeError as exc:
@@ -422,7 +457,13 @@ class Scenario:
             raise ValueError(
                 f"scenario file {os.fspath(path)}: cannot read: {exc.strerror}"
             ) from None
-        if "scenario" in data and len(data) == 1 and isinstance(data["scenario"], dict):
+        if isinstance(data.get("scenario"), dict):
+            others = sorted(set(data) - {"scenario"})
+            if others:
+                raise ValueError(
+                    f"scenario file {os.fspath(path)}: a [scenario] table must be the only "
+                    f"table or key, also found {', '.join(others)}"
+                )
             data = data["scenario"]
         try:
             return cls.from_dict(data, degrees=True)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from uavobs._io import atomic_write_bytes, atomic_write_text
+from uavobs._io import atomic_write_files
 from uavobs.dynamics import step as move
 from uavobs.estimation import BiasEKF, BiasUKF, nees
 from uavobs.metrics import itae
@@ -66,6 +66,8 @@ ARRAYS: dict[str, tuple[str, str]] = {
 
 def streams(seed: int) -> dict[str, np.random.SeedSequence]:
     """The four independent streams of one master ``seed`` (SeedSequence.spawn)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
     ss = np.random.SeedSequence(int(seed))
     proc, meas, samp, algo = ss.spawn(4)
     return {"process": proc, "measurement": meas, "samples": samp, "algorithm": algo}
@@ -95,8 +97,8 @@ class Run:
     def state(self, k: int) -> StepState:
         """The planner's view at step k of this run (same seeds), to re-solve that step."""
         K = self.n_steps
-        if not 0 <= k < K:
-            raise ValueError(f"k: must be in [0, {K - 1}], got {k}")
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 0 <= k < K:
+            raise ValueError(f"k: must be an integer in [0, {K - 1}], got {k!r}")
         st = streams(self.seed)
         algo_seeds = np.random.default_rng(st["algorithm"]).integers(0, 2**31 - 1, size=K)
         a = self.arrays
@@ -147,11 +149,18 @@ class Run:
         """Write ``path.json`` (metadata) and ``path.npz`` (arrays), each atomically.
 
         No pickle: the arrays are plain numeric and ``load`` reads them with
-        ``allow_pickle=False``. Both files are built in memory before either is written (so
-        a value that cannot be written changes nothing on disk), the .npz is written first,
-        and the .json records the SHA-256 of the .npz, so ``load`` recognises a .json whose
-        arrays were replaced by another save. Returns the two paths.
+        ``allow_pickle=False``. Both files are built in memory and written as one set
+        (`uavobs._io.atomic_write_files`: both land, or neither changes), and the .json
+        records the SHA-256 of the .npz, so ``load`` recognises a .json whose arrays were
+        replaced by another save. Returns the two paths.
         """
+        base = _run_base(path)
+        atomic_write_files(self.files(base))
+        return base + ".json", base + ".npz"
+
+    def files(self, path: str | os.PathLike) -> dict[str, bytes]:
+        """The bytes `save` writes, by file name: ``{path.npz: ..., path.json: ...}`` (for a
+        caller that writes them together with other files, `uavobs._io.atomic_write_files`)."""
         base = _run_base(path)
         buf = io.BytesIO()
         np.savez_compressed(buf, **self.arrays)
@@ -159,9 +168,7 @@ class Run:
         doc = self._json()
         doc["npz_sha256"] = hashlib.sha256(data).hexdigest()
         text = json.dumps(doc, indent=1, sort_keys=True, default=json_value)
-        atomic_write_bytes(base + ".npz", data)
-        atomic_write_text(base + ".json", text)
-        return base + ".json", base + ".npz"
+        return {base + ".npz": data, base + ".json": text.encode("utf-8")}
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Run:
@@ -256,6 +263,9 @@ def _read_run_files(base: str) -> tuple[dict[str, Any], bytes]:
     if not isinstance(meta, dict) or meta.get("format") != RUN_FORMAT:
         found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
         raise ValueError(f"{base}.json: not a uavobs run (format {found!r})")
+    missing = [k for k in ("scenario", "seed", "planner") if k not in meta]
+    if missing:
+        raise ValueError(f"{base}.json: not a complete uavobs run (no {', '.join(missing)})")
     with open(base + ".npz", "rb") as fh:
         data = fh.read()
     digest = meta.get("npz_sha256")  # absent in runs saved before it was recorded
@@ -299,8 +309,10 @@ def simulate(
         raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
     if filter not in FILTERS:
         raise ValueError(f"filter: must be one of {', '.join(map(repr, FILTERS))}, got {filter!r}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected a callable progress(done, total), got {progress!r}")
     K = scenario.n_steps if steps is None else steps
-    if not (isinstance(K, int | np.integer) and 1 <= K <= 1_000_000):
+    if isinstance(K, bool) or not (isinstance(K, int | np.integer) and 1 <= K <= 1_000_000):
         raise ValueError(f"steps: must be an integer in [1, 1000000], got {steps!r}")
     K = int(K)
     st = streams(int(seed))

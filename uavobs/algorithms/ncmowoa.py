@@ -432,6 +432,12 @@ class NCMOWOA(Algorithm):
     are this module's array functions; `ncmowoa_arrays` runs the same steps without pymoo's
     Population objects and gives the same result for the same seed. ``survival`` is the
     ``RankAndCrowding`` whose ``nds`` and ``crowding_func`` NCESS uses.
+
+    The result (``opt``, hence ``res.X``/``res.F``) is the first front of the final archive
+    (SPEC §6 step 3) with each distinct decision vector once (`optimum_rows`; one best with
+    a single objective, as pymoo's ``filter_optimum``); the archive ``pop`` keeps NCESS's
+    copies. The a-schedule's Tp is read from ``n_iter`` or the termination, again whenever
+    ``termination`` is replaced (pymoo's recipe for extending a checkpointed run).
     """
 
     def __init__(

@@ -7,9 +7,12 @@ termination ``("n_gen", 31)`` (pymoo counts the initial population as generation
 
 from __future__ import annotations
 
+import functools
+import inspect
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from pymoo.core.algorithm import Algorithm
 
 from uavobs._checks import check_int
@@ -67,7 +70,7 @@ def _nsga3(pop_size: int, **kw: Any) -> Algorithm:
 
     # Table 4's 50 directions, but never more than the population (pymoo prints a warning
     # for pop_size < number of directions)
-    n_dirs = kw.pop("n_ref_dirs", min(50, pop_size))
+    n_dirs = check_int("n_ref_dirs", kw.pop("n_ref_dirs", min(50, pop_size)), 2)
     n_obj = kw.pop("n_obj", None)
     kw.setdefault("mutation", PM(prob=1.0, prob_var=0.1, eta=20))  # Table 4: mutation 0.1
     if "ref_dirs" in kw or n_obj is not None:
@@ -132,7 +135,49 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     if not isinstance(name, str) or name.lower() not in ALGORITHMS:
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
     check_int("pop_size", pop_size, 4)
-    return ALGORITHMS[name.lower()](int(pop_size), **overrides)
+    name = name.lower()
+    if overrides:
+        _check_overrides(name, overrides)
+    return ALGORITHMS[name](int(pop_size), **overrides)
+
+
+#: options the registry's own builders take besides the constructors' parameters
+_BUILDER_OPTIONS: dict[str, dict[str, Any]] = {"nsga3": {"n_obj": None, "n_ref_dirs": 50}}
+
+
+@functools.cache
+def _parameters(name: str) -> dict[str, tuple[Any, bool]]:
+    """Keyword parameter -> (default, defined by uavobs) of every ``__init__`` along the
+    registry class's MRO (pymoo's ``Algorithm`` swallows unknown keywords in ``**kwargs``,
+    so a misspelt option would otherwise be ignored without a word)."""
+    params = {k: (v, True) for k, v in _BUILDER_OPTIONS.get(name, {}).items()}
+    for klass in type(ALGORITHMS[name](DEFAULT_POP_SIZE)).__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is None or klass is object:
+            continue
+        ours = klass.__module__.startswith("uavobs")
+        for p in inspect.signature(init).parameters.values():
+            if p.name != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY):
+                params.setdefault(p.name, (p.default, ours))
+    params.pop("pop_size", None)  # get_algorithm's own argument
+    return params
+
+
+def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
+    """ValueError naming an option ``name``'s constructor does not take, or a non-boolean
+    value for a boolean option of our algorithms (pymoo's ``eliminate_duplicates`` may also
+    be an object)."""
+    params = _parameters(name)
+    unknown = sorted(set(overrides) - set(params))
+    if unknown:
+        raise ValueError(
+            f"{name}: unknown option(s) {', '.join(unknown)}; options are "
+            f"{', '.join(sorted(params))}"
+        )
+    for key, value in overrides.items():
+        default, ours = params[key]
+        if ours and isinstance(default, bool) and not isinstance(value, bool | np.bool_):
+            raise ValueError(f"{key}: must be true or false, got {value!r}")
 
 
 def default_termination(n_iter: int = DEFAULT_N_ITER) -> tuple[str, int]:
