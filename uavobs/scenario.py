@@ -361,13 +361,7 @@ class Scenario:
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (validated again); unknown names are rejected."""
-        names = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(changes) - names)
-        if unknown:
-            raise ValueError(
-                f"scenario: unknown field(s) {', '.join(unknown)}; "
-                f"fields are {', '.join(sorted(names))}"
-            )
+        _reject_unknown(changes, "field(s)")
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ TOML
@@ -393,13 +387,7 @@ class Scenario:
         """
         if not isinstance(data, dict):
             raise TypeError(f"scenario: expected a table of fields, got {type(data).__name__}")
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(
-                f"scenario: unknown key(s) {', '.join(unknown)}; "
-                f"allowed keys are {', '.join(sorted(names))}"
-            )
+        _reject_unknown(data, "key(s)")
         kwargs: dict[str, Any] = {}
         for k, v in data.items():
             if isinstance(v, np.ndarray):
@@ -488,6 +476,17 @@ class Scenario:
         if path is not None:
             atomic_write_text(path, text)
         return text
+
+
+def _reject_unknown(names: Any, what: str) -> None:
+    """ValueError naming the entries of ``names`` that are not Scenario fields."""
+    fields = {f.name for f in dataclasses.fields(Scenario)}
+    unknown = sorted(set(names) - fields)
+    if unknown:
+        raise ValueError(
+            f"scenario: unknown {what} {', '.join(unknown)}; allowed are "
+            f"{', '.join(sorted(fields))}"
+        )
 
 
 def _fmt(v: Any) -> str:
