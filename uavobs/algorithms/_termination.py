@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from pymoo.core.termination import TerminateIfAll, TerminateIfAny
@@ -67,7 +68,7 @@ def resolve_iterations(explicit: int | None, termination: Any, pop_size: int, mi
     return found
 
 
-def current_horizon(algorithm: Any, explicit: int | None, missing: str) -> int:
+def current_horizon(algorithm: Any, explicit: int | None, missing: Callable[[], str]) -> int:
     """Tp of ``algorithm``, kept in ``algorithm.max_iter`` and resolved again (`resolve_iterations`)
     whenever ``algorithm.termination`` is another object than the one it was resolved for.
 
@@ -75,13 +76,14 @@ def current_horizon(algorithm: Any, explicit: int | None, missing: str) -> int:
     and calls ``minimize`` again without a new setup; the schedule then follows the new
     limit instead of staying at the old one (which would run the extra generations with the
     schedule already at its end). Pickling keeps the identity, so a resumed checkpoint with
-    its own termination keeps its Tp.
+    its own termination keeps its Tp. ``missing()`` builds the error message, only when
+    Tp is resolved (this runs every generation).
     """
     if algorithm.max_iter is None or algorithm.termination is not getattr(
         algorithm, "_horizon_termination", None
     ):
         algorithm.max_iter = resolve_iterations(
-            explicit, algorithm.termination, algorithm.pop_size, missing
+            explicit, algorithm.termination, algorithm.pop_size, missing()
         )
         algorithm._horizon_termination = algorithm.termination
     return algorithm.max_iter

@@ -298,7 +298,7 @@ class MOEDO(Algorithm):
         return current_horizon(
             self,
             self.max_iter_setting,
-            (
+            lambda: (
                 "MOEDO needs the number of iterations Tp, and the termination "
                 f"{describe_termination(self.termination)} does not give one: terminate "
                 "with ('n_gen', G) or ('n_eval', E), or pass MOEDO(n_iter=Tp)."

@@ -473,7 +473,7 @@ class MOPSO(Algorithm):
         return current_horizon(
             self,
             self.n_iter_requested,
-            (
+            lambda: (
                 "MOPSO's mutation schedule needs the number of iterations, and the "
                 f"termination {describe_termination(self.termination)} does not give one: "
                 "use a termination with a generation or evaluation limit, e.g. ('n_gen', G), "

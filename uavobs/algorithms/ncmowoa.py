@@ -559,7 +559,7 @@ class NCMOWOA(Algorithm):
         return current_horizon(
             self,
             self.n_iter_requested,
-            (
+            lambda: (
                 "NCMOWOA needs the number of WOA iterations Tp for its a-schedule "
                 f"a = 2(1 - t/Tp), and the termination {describe_termination(self.termination)} "
                 "does not give one: pass termination=('n_gen', Tp + 1) or ('n_eval', E), "
