@@ -22,25 +22,9 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    # hidden, and ending in ".tmp" rather than the final suffix, so that a file left by a
-    # kill is never mistaken for a result (e.g. by a "*.json" glob)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
-    try:
-        # mkstemp creates the file 0600; give it the mode open() would have (0666 - umask)
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename
+    (`atomic_write_files` with one file)."""
+    atomic_write_files({path: data})
 
 
 def atomic_write_files(files: dict[str, bytes | str]) -> None:
@@ -63,6 +47,8 @@ def atomic_write_files(files: dict[str, bytes | str]) -> None:
         for path, data in targets.items():
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)
+            # hidden, and ending in ".tmp" rather than the final suffix, so that a file left by a
+            # kill is never mistaken for a result (e.g. by a "*.json" glob)
             fd, tmp = tempfile.mkstemp(
                 dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp"
             )
