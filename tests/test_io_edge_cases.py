@@ -59,12 +59,15 @@ def test_empty_out_and_bad_scheduler_and_lists(capsys):
 
 
 def test_unreachable_scheduler_is_a_named_error(tmp_path, monkeypatch):
-    import distributed
+    # patch the name run_sweep imports (dask.distributed.Client), after importing it: a
+    # first import of dask.distributed under a patched distributed.Client would keep the
+    # fake for every later test
+    import dask.distributed
 
     def refuse(address, *args, **kwargs):
         raise OSError(f"Timed out trying to connect to {address} after 30 s")
 
-    monkeypatch.setattr(distributed, "Client", refuse)
+    monkeypatch.setattr(dask.distributed, "Client", refuse)
     cells = cells_for({"paper": Scenario.paper()}, {"g": {"kind": "grid", "n": 5}}, [0], steps=1)
     with pytest.raises(ValueError, match=r"scheduler: cannot connect to 'tcp://127.0.0.1:1'"):
         run_sweep(cells, tmp_path, scheduler="tcp://127.0.0.1:1")
