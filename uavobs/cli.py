@@ -171,7 +171,7 @@ def _cmd_map(a: argparse.Namespace) -> int:
 
     from uavobs._io import atomic_write_files
     from uavobs.observability import observability_map
-    from uavobs.plots import plot_observability_maps
+    from uavobs.plots import plot_observability_maps, png_bytes
 
     stds = _float_list("--process-std", a.process_std, 0.0, 100.0)
     bstd = _one_float("--bearing-std", a.bearing_std, 0.0, 30.0, lo_open=True)
@@ -219,10 +219,8 @@ def _cmd_map(a: argparse.Namespace) -> int:
             w.writerow([f"{x:g}", f"{y:g}", f"{j:.6g}", f"{mp.process_std:g}", f"{bstd:g}"])
     csv_path = os.path.join(a.out, "observability_map.csv")
     png_path = os.path.join(a.out, "observability_map.png")
-    fig = plot_observability_maps(maps)
-    png = io.BytesIO()
-    fig.savefig(png, format="png", dpi=120)
-    atomic_write_files({csv_path: buf.getvalue(), png_path: png.getvalue()})
+    png = png_bytes(plot_observability_maps(maps), dpi=120)
+    atomic_write_files({csv_path: buf.getvalue(), png_path: png})
     for mp in maps:
         print(
             f"process std {mp.process_std:g} m, bearing std {bstd:g} deg: "
@@ -262,20 +260,11 @@ def _planner(model: str, algorithm: str):
     return ParetoPlanner(algorithm=algorithm, objective=model)
 
 
-def _png(fig) -> bytes:
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
-
-
 def _cmd_simulate(a: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from uavobs._io import atomic_write_files
-    from uavobs.plots import plot_estimation, plot_trajectory_and_turn_rate
+    from uavobs.plots import plot_estimation, plot_trajectory_and_turn_rate, png_bytes
     from uavobs.simulation import FILTERS, simulate
 
     seed = _int("--seed", a.seed, 0, 2**63 - 1)
@@ -307,7 +296,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     # every file of the run carries its name, so runs of other models, algorithms, seeds or
     # filters sharing --out never overwrite each other; the five files land as one set
     files = run.files(base)
-    files[f"{base}_fig11_trajectory.png"] = _png(plot_trajectory_and_turn_rate(run))
+    files[f"{base}_fig11_trajectory.png"] = png_bytes(plot_trajectory_and_turn_rate(run))
     pcrlb = None
     try:
         from uavobs.pcrlb import pcrlb_localization
@@ -315,7 +304,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         pcrlb = pcrlb_localization(run)
     except ImportError:
         pass
-    files[f"{base}_fig12_estimation.png"] = _png(plot_estimation(run, pcrlb=pcrlb))
+    files[f"{base}_fig12_estimation.png"] = png_bytes(plot_estimation(run, pcrlb=pcrlb))
     s = run.summary()
     text = "\n".join(
         [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 
 import matplotlib
@@ -14,12 +15,21 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 from uavobs.observability import ObservabilityMap  # noqa: E402
 
 __all__ = [
+    "png_bytes",
     "plot_observability_maps",
     "plot_trajectory_and_turn_rate",
     "plot_estimation",
     "plot_comparison",
     "plot_itae_bars",
 ]
+
+
+def png_bytes(fig, dpi: int = 110) -> bytes:
+    """The figure as PNG bytes (for a caller that writes its files as one set); closes it."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return buf.getvalue()
 
 
 def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0):

@@ -389,15 +389,6 @@ def _fmt_stats(st: dict[str, float], scale: float = 1.0, digits: int = 3) -> str
     )
 
 
-def _png(fig) -> bytes:
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
-
-
 def _csv(rows: list[dict[str, Any]]) -> str:
     if not rows:
         return ""
@@ -427,7 +418,7 @@ def reproduce(
     ``quick``: 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid and 2
     algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds).
     """
-    from uavobs.plots import plot_comparison, plot_itae_bars
+    from uavobs.plots import plot_comparison, plot_itae_bars, png_bytes
 
     t_start = time.time()
     scenario = scenario or Scenario.paper()
@@ -649,17 +640,17 @@ def reproduce(
     files[os.path.join(out_dir, "table5.csv")] = _csv(table5_rows)
 
     # ---------------------------------------------------------------- figures
-    files[os.path.join(out_dir, "fig13_moo1_vs_moo2.png")] = _png(
+    files[os.path.join(out_dir, "fig13_moo1_vs_moo2.png")] = png_bytes(
         plot_comparison(
             {"MOO1": by["moo1_ncmowoa"], "MOO2": by["moo2_ncmowoa"], "MOO3": moo3},
             "Fig. 13: MOO1 vs MOO2 (and MOO3), NCMOWOA",
         )
     )
-    files[os.path.join(out_dir, "fig14_algorithms.png")] = _png(
+    files[os.path.join(out_dir, "fig14_algorithms.png")] = png_bytes(
         plot_comparison(alg_runs, "Fig. 14: algorithms on MOO1", with_estimates=False)
     )
     itae_table = {a: {k: [_metric(r, k) for r in alg_runs[a]] for k in keys} for a in PAPER_ALGOS}
-    files[os.path.join(out_dir, "fig15_itae.png")] = _png(plot_itae_bars(itae_table, keys))
+    files[os.path.join(out_dir, "fig15_itae.png")] = png_bytes(plot_itae_bars(itae_table, keys))
     atomic_write_files(files)
     return {
         "report": report,
