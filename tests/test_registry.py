@@ -92,6 +92,56 @@ def test_iterations_from_termination_shared_rule():
     assert it(None, 50) is None
 
 
+def test_evaluation_budget_horizon_with_uneven_batches():
+    """("n_eval", E) gives the exact number of iterations run, also when the initial
+    sampling has another size than pop_size (uneven batches); even batches keep the rule."""
+    from pymoo.termination.max_eval import MaximumFunctionCallTermination as E
+
+    from uavobs.algorithms._termination import iterations_from_termination as it
+
+    # (iterations done, evaluations done, next batch, later batches)
+    assert it(E(2010), 50, (0, 50, 50, 50)) == it(E(2010), 50) == 40
+    assert it(E(2010), 50, (0, 80, 80, 50)) == 38  # 80 + 80 + 37 * 50 >= 2010
+    assert it(E(2010), 50, (0, 30, 30, 30)) == 66  # a swarm of 30 stays 30
+    assert it(E(2010), 50, (7, 2010, 50, 50)) == 7  # the budget is spent
+
+
+@pytest.mark.parametrize(
+    "name, overrides",
+    [
+        ("ncmowoa", {}),
+        ("moedo", {}),
+        ("moedo", {"variant": "matlab"}),
+        ("mopso", {}),
+    ],
+)
+@pytest.mark.parametrize("n_init", [12, 33])
+@pytest.mark.parametrize("budget", [500, 517])
+def test_schedule_ends_with_the_budget_after_an_uneven_start(name, overrides, n_init, budget):
+    from pymoo.core.callback import Callback
+    from pymoo.problems import get_problem
+
+    class Horizons(Callback):
+        def __init__(self):
+            super().__init__()
+            self.seen = []
+
+        def notify(self, algorithm):
+            if algorithm.n_iter >= 2:  # after each iteration (generation 1 is the start)
+                self.seen.append(algorithm.max_iter)
+
+    sampling = np.random.default_rng(0).random((n_init, 4))
+    algorithm = get_algorithm(name, pop_size=20, sampling=sampling, **overrides)
+    cb = Horizons()
+    res = minimize(get_problem("zdt1", n_var=4), algorithm, ("n_eval", budget), seed=1, callback=cb)
+    # the horizon every schedule used is the number of iterations that ran
+    assert cb.seen and set(cb.seen) == {len(cb.seen)}
+    if name == "ncmowoa":
+        from uavobs.algorithms.ncmowoa import a_schedule
+
+        assert res.algorithm.a == pytest.approx(a_schedule(len(cb.seen) - 1, len(cb.seen)))
+
+
 def test_mopso_cd_is_reproducible_from_its_seed():
     from pymoo.problems import get_problem
 

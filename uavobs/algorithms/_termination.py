@@ -20,7 +20,11 @@ __all__ = [
 ]
 
 
-def iterations_from_termination(termination: Any, pop_size: int) -> int | None:
+def iterations_from_termination(
+    termination: Any,
+    pop_size: int,
+    progress: tuple[int, int, int, int] | None = None,
+) -> int | None:
     """Number of iterations Tp after the initial population a termination implies, or None.
 
     pymoo counts the initial population as generation 1, so ``("n_gen", G)`` gives G - 1 and
@@ -29,6 +33,14 @@ def iterations_from_termination(termination: Any, pop_size: int) -> int | None:
     one of its members has no count, e.g. a time limit). pymoo's
     default termination (a convergence test with a safety cap) gives None on purpose: an
     algorithm whose schedule depends on Tp then asks for it instead of assuming the cap.
+
+    ``progress = (iterations_done, n_eval_done, next_batch, later_batch)``, known once the
+    initial population is evaluated, makes ``("n_eval", E)`` exact where batches are uneven
+    (an initial sampling of another size than ``pop_size``, pre-evaluated individuals that
+    pymoo does not count): the iterations done, plus one for the next batch of
+    ``next_batch`` evaluations, plus ``ceil(rest / later_batch)`` for what is left after it;
+    just the iterations done when the budget is spent. With even batches of ``pop_size``
+    it equals the rule above.
     """
     if isinstance(termination, MaximumGenerationTermination):
         g = termination.n_max_gen
@@ -39,14 +51,20 @@ def iterations_from_termination(termination: Any, pop_size: int) -> int | None:
         e = termination.n_max_evals
         if e is None or not math.isfinite(e):
             return None
-        return max(int(math.ceil(e / pop_size)) - 1, 0)
+        if progress is None:
+            return max(int(math.ceil(e / pop_size)) - 1, 0)
+        done, n_eval, batch, later = progress
+        rest = e - n_eval
+        if rest <= 0:
+            return done
+        return done + 1 + max(int(math.ceil((rest - batch) / later)), 0)
     if isinstance(termination, TerminateIfAny | TerminateIfAll):
         members = termination.criteria
     elif isinstance(termination, TerminationCollection):
         members = termination.terminations
     else:
         return None
-    counts = [iterations_from_termination(m, pop_size) for m in members]
+    counts = [iterations_from_termination(m, pop_size, progress) for m in members]
     found = [v for v in counts if v is not None]
     if isinstance(termination, TerminateIfAll):
         # all must hold: one member without a count (a time limit, a convergence test)
@@ -55,20 +73,33 @@ def iterations_from_termination(termination: Any, pop_size: int) -> int | None:
     return min(found) if found else None
 
 
-def resolve_iterations(explicit: int | None, termination: Any, pop_size: int, missing: str) -> int:
+def resolve_iterations(
+    explicit: int | None,
+    termination: Any,
+    pop_size: int,
+    missing: str,
+    progress: tuple[int, int, int, int] | None = None,
+) -> int:
     """Tp from an explicit ``n_iter``, else the termination; ``ValueError(missing)`` if neither.
 
-    The one rule NCMOWOA, MOPSO and MOEDO use at setup for their iteration schedules.
+    The one rule NCMOWOA, MOPSO and MOEDO use for their iteration schedules (``progress``
+    as in `iterations_from_termination`).
     """
     if explicit is not None:
         return int(explicit)
-    found = iterations_from_termination(termination, pop_size)
+    found = iterations_from_termination(termination, pop_size, progress)
     if found is None:
         raise ValueError(missing)
     return found
 
 
-def current_horizon(algorithm: Any, explicit: int | None, missing: Callable[[], str]) -> int:
+def current_horizon(
+    algorithm: Any,
+    explicit: int | None,
+    missing: Callable[[], str],
+    next_batch: int | None = None,
+    later_batch: int | None = None,
+) -> int:
     """Tp of ``algorithm``, kept in ``algorithm.max_iter`` and resolved again (`resolve_iterations`)
     whenever ``algorithm.termination`` is another object than the one it was resolved for.
 
@@ -78,14 +109,31 @@ def current_horizon(algorithm: Any, explicit: int | None, missing: Callable[[], 
     schedule already at its end). Pickling keeps the identity, so a resumed checkpoint with
     its own termination keeps its Tp. ``missing()`` builds the error message, only when
     Tp is resolved (this runs every generation).
+
+    Called at setup without ``next_batch``, it checks that there is a Tp and assumes even
+    batches of ``pop_size``. Called from an infill with ``next_batch`` (the number of
+    evaluations that infill asks for) and ``later_batch`` (those of each later one, default
+    ``pop_size``), it resolves Tp once more from what the evaluator has counted
+    (`iterations_from_termination`'s ``progress``), so an evaluation budget is exact after
+    an initial population of another size; with even batches the answer is the same.
     """
-    if algorithm.max_iter is None or algorithm.termination is not getattr(
-        algorithm, "_horizon_termination", None
-    ):
+    stale = algorithm.termination is not getattr(algorithm, "_horizon_termination", None)
+    exact = next_batch is not None and not getattr(algorithm, "_horizon_exact", False)
+    if algorithm.max_iter is None or stale or exact:
+        progress = None
+        if next_batch is not None:
+            later = algorithm.pop_size if later_batch is None else later_batch
+            progress = (
+                algorithm.n_iter - 2,
+                algorithm.evaluator.n_eval,
+                int(next_batch),
+                int(later),
+            )
         algorithm.max_iter = resolve_iterations(
-            explicit, algorithm.termination, algorithm.pop_size, missing()
+            explicit, algorithm.termination, algorithm.pop_size, missing(), progress
         )
         algorithm._horizon_termination = algorithm.termination
+        algorithm._horizon_exact = progress is not None
     return algorithm.max_iter
 
 

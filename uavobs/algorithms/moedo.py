@@ -293,8 +293,10 @@ class MOEDO(Algorithm):
                 self.problem, infills, n_survive=self.pop_size, random_state=self.random_state
             )
 
-    def _horizon(self) -> int:
-        """Tp from ``n_iter`` or the current termination (`current_horizon`)."""
+    def _horizon(self, next_batch: int | None = None) -> int:
+        """Tp from ``n_iter`` or the current termination (`current_horizon`). The paper's
+        variant keeps ``pop_size`` winners after its first iteration; the MATLAB code's
+        population keeps its initial size, so each of its iterations is ``next_batch``."""
         return current_horizon(
             self,
             self.max_iter_setting,
@@ -303,6 +305,8 @@ class MOEDO(Algorithm):
                 f"{describe_termination(self.termination)} does not give one: terminate "
                 "with ('n_gen', G) or ('n_eval', E), or pass MOEDO(n_iter=Tp)."
             ),
+            next_batch,
+            next_batch if self.variant == "matlab" else None,
         )
 
     def _infill(self) -> Population:
@@ -316,7 +320,7 @@ class MOEDO(Algorithm):
             winners = X[np.lexsort((F[:, 0], cv))]
             is_winner = np.all(self.memoryless == winners, axis=1)
         t = self.n_iter - 1  # generation 1 was the initial population
-        max_iter = self._horizon()
+        max_iter = self._horizon(len(winners))
         d = max(0.0, 1.0 - t / max_iter) if max_iter > 0 else 0.0
         r = draw_edo_random(self.random_state, len(winners))
         V = edo_step(

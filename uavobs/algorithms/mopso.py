@@ -467,9 +467,10 @@ class MOPSO(Algorithm):
         self.repository_labels = np.zeros(0, dtype=np.int64)
         self._repository_feasible = False
 
-    def _horizon(self) -> int:
+    def _horizon(self, swarm_size: int | None = None) -> int:
         """The number of iterations from ``n_iter`` or the current termination
-        (`current_horizon`)."""
+        (`current_horizon`); the swarm keeps its size, so every flight evaluates
+        ``swarm_size`` particles."""
         return current_horizon(
             self,
             self.n_iter_requested,
@@ -479,6 +480,8 @@ class MOPSO(Algorithm):
                 "use a termination with a generation or evaluation limit, e.g. ('n_gen', G), "
                 "or MOPSO(n_iter=T)."
             ),
+            swarm_size,
+            swarm_size,
         )
 
     def _initialize_infill(self) -> Population:
@@ -509,7 +512,7 @@ class MOPSO(Algorithm):
         X, V = enforce_bounds(X + V, V, self.xl, self.xu, self.bound_handling)
         # t = 0 for the first flight: the initial population is pymoo's generation 1
         t = self.n_iter - 2
-        X = mopso_mutation(X, self.xl, self.xu, t, self._horizon(), self.mutation_rate, rng)
+        X = mopso_mutation(X, self.xl, self.xu, t, self._horizon(len(X)), self.mutation_rate, rng)
         self._pending_V = V
         return Population.new(X=X, V=V)
 

@@ -554,7 +554,7 @@ class NCMOWOA(Algorithm):
         self.max_iter = None
         self._horizon()
 
-    def _horizon(self) -> int:
+    def _horizon(self, next_batch: int | None = None) -> int:
         """Tp from ``n_iter`` or the current termination (`current_horizon`)."""
         return current_horizon(
             self,
@@ -565,6 +565,7 @@ class NCMOWOA(Algorithm):
                 "does not give one: pass termination=('n_gen', Tp + 1) or ('n_eval', E), "
                 "or NCMOWOA(n_iter=Tp)."
             ),
+            next_batch,
         )
 
     def _initialize_infill(self) -> Population:
@@ -579,7 +580,7 @@ class NCMOWOA(Algorithm):
         X, _, _, _, _, leader = self._archive()
         n, d = X.shape
         # generation 1 is the initial population, so the first WOA iteration is t = 0
-        self.a = a_schedule(self.n_iter - 2, self._horizon())
+        self.a = a_schedule(self.n_iter - 2, self._horizon(n))
         r1, r2, p, l, rand_idx = woa_draws(self.random_state, n, d)
         xl, xu = self.problem.bounds()
         X_new = woa_step(X, leader, self.a, r1, r2, p, l, rand_idx, self.spiral_q, xl, xu)
