@@ -335,7 +335,9 @@ MW1_NOTE = (
     "the violation along MW1's sin^8 constraint ripple (3 of the 4 infeasible runs of 11); "
     "no [I-8] constraint option and no population size at 25,000 evaluations does better; "
     "eliminate_duplicates=True (not the default) is feasible on seeds 1-3 but on 6 of 11 seeds "
-    "against the default's 7, so it is no more reliable (benchmarks/results/ncmowoa_mw1.txt)"
+    "against the default's 7, so it is no more reliable (benchmarks/results/ncmowoa_mw1.txt); "
+    "an independent NCMOWOA written from SPEC §6 alone is feasible in 14 of 22 seeds against "
+    "ours 15 of 22, Fisher p = 1.00 (benchmarks/results/ncmowoa_mw1_independent.txt)"
 )
 
 
