@@ -399,7 +399,9 @@ def zdt1_igd():
     "reversal at the bounds slows convergence to ZDT1's optimum on x_i = 0 (repository "
     "median g-1 0.047, against 0.0098 when clipping keeps the velocity); the authors' "
     "C-code details reach 0.019 at best, only clip-and-keep-velocity 0.008 "
-    "(benchmarks/results/mopso_audit.txt)",
+    "(benchmarks/results/mopso_audit.txt); a MOPSO written without our code gives 0.0248 "
+    "over 11 seeds against ours 0.0239, rank-sum p = 0.16 "
+    "(benchmarks/results/mopso_independent.txt)",
 )
 def test_zdt1_median_igd_target(zdt1_igd):
     values, _ = zdt1_igd
