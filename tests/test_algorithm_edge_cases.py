@@ -297,7 +297,8 @@ def test_mopso_flies_pop_size_particles_from_a_larger_sampling():
     problem = get_problem("zdt1", n_var=4)
     sampling = np.random.default_rng(0).random((25, 4))
     res = minimize(problem, MOPSO(pop_size=10, sampling=sampling), ("n_evals", 255), seed=1)
-    assert len(res.pop) == 10 and res.algorithm.max_iter == 25
+    # 25 + 10 * 23 = 255 evaluations: 23 flights, and the mutation schedule's horizon is 23
+    assert len(res.pop) == 10 and res.algorithm.max_iter == 23
     assert res.algorithm.evaluator.n_eval == 25 + 10 * 23
 
 

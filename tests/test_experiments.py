@@ -110,15 +110,29 @@ def test_cached_cell_of_another_scenario_under_the_same_name_is_refused(tmp_path
 
 
 def test_fingerprint_is_the_same_in_another_process():
-    spec = {"kind": "grid", "n": 5, "extra": object(), "w": np.float64(0.5)}
+    # an object value (a decision rule) counts by its type, a numpy number by its value
+    from uavobs.decision import TopsisCritic
+
+    spec = {
+        "kind": "pareto",
+        "decision": TopsisCritic(),
+        "algorithm_kwargs": {"spiral_q": np.float64(0.5)},
+    }
     cell = cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)[0]
-    again = cells_for({"paper": Scenario.paper()}, {"g": {**spec, "extra": object()}}, [0], 2)[0]
+    again = {**spec, "decision": TopsisCritic()}
+    again = cells_for({"paper": Scenario.paper()}, {"g": again}, [0], 2)[0]
     assert cell.fingerprint == again.fingerprint
+    other = {**spec, "algorithm_kwargs": {"spiral_q": np.float64(0.25)}}
+    assert cells_for({"paper": Scenario.paper()}, {"g": other}, [0], 2)[0].fingerprint != (
+        cell.fingerprint
+    )
     script = textwrap.dedent("""
         import numpy as np
         from uavobs import Scenario
+        from uavobs.decision import TopsisCritic
         from uavobs.experiments import cells_for
-        spec = {"kind": "grid", "n": 5, "extra": object(), "w": np.float64(0.5)}
+        spec = {"kind": "pareto", "decision": TopsisCritic(),
+                "algorithm_kwargs": {"spiral_q": np.float64(0.5)}}
         print(cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)[0].fingerprint)
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)

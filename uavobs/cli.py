@@ -115,6 +115,12 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--filter", default="ekf", help="estimator: ekf (the paper's EKF) or ukf (unscented)"
     )
+    s.add_argument(
+        "--initial-estimate",
+        default="scenario",
+        help="filter start: scenario (its estimate_start) or random (drawn per seed from "
+        "N(truth, P0))",
+    )
     s.add_argument("--scenario", default=None, help="scenario TOML file (angles in degrees)")
     s.add_argument("--steps", default=None, help="number of steps (default duration / dt)")
     s.add_argument("--out", default="out/simulate", help="output folder")
@@ -265,12 +271,18 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
 
     from uavobs._io import atomic_write_files
     from uavobs.plots import plot_estimation, plot_trajectory_and_turn_rate, png_bytes
-    from uavobs.simulation import FILTERS, simulate
+    from uavobs.simulation import FILTERS, INITIAL_ESTIMATES, simulate
 
     seed = _int("--seed", a.seed, 0, 2**63 - 1)
     a.filter, a.model, a.algorithm = a.filter.lower(), a.model.lower(), a.algorithm.lower()
     if a.filter not in FILTERS:
         raise UsageError(f"--filter: must be {' or '.join(FILTERS)}, got {a.filter!r}")
+    initial = a.initial_estimate.lower()
+    if initial not in INITIAL_ESTIMATES:
+        raise UsageError(
+            f"--initial-estimate: must be {' or '.join(INITIAL_ESTIMATES)}, "
+            f"got {a.initial_estimate!r}"
+        )
     sc = _load_scenario(a.scenario)
     steps = None if a.steps is None else _int("--steps", a.steps, 1, 1_000_000)
     planner = _planner(a.model, a.algorithm)
@@ -289,9 +301,12 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         steps=steps,
         progress=lambda done, tot: bar.update(1),
         filter=a.filter,
+        initial_estimate=initial,
     )
     bar.close()
-    suffix = "" if a.filter == "ekf" else f"_{a.filter}"
+    suffix = ("" if a.filter == "ekf" else f"_{a.filter}") + (
+        "" if initial == "scenario" else "_random_start"
+    )
     base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
     # every file of the run carries its name, so runs of other models, algorithms, seeds or
     # filters sharing --out never overwrite each other; the five files land as one set
@@ -310,6 +325,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         [
             f"model {a.model}, algorithm {a.algorithm}, seed {seed}, {run.n_steps} steps, "
             + ("" if a.filter == "ekf" else f"filter {a.filter}, ")
+            + ("" if initial == "scenario" else "initial estimate drawn from N(truth, P0), ")
             + f"{s['mean_step_time_s'] * 1e3:.1f} ms/step",
             f"final localization error {s['final_localization_error_m']:.3f} m, final bias "
             f"error {s['final_bias_error_deg']:.4f} deg ({s['final_bias_error_rad']:.2e} rad)",

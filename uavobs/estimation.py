@@ -116,9 +116,15 @@ class BiasEKF:
     Qx: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        self.x = np.array(self.x, dtype=float).reshape(3)
-        self.P = np.array(self.P, dtype=float).reshape(3, 3)
         name = type(self).__name__
+        x, P = np.array(self.x, dtype=float), np.array(self.P, dtype=float)
+        if x.size != 3:
+            raise ValueError(
+                f"{name}: x must be the 3 numbers [x_T1 m, x_T2 m, b rad], got shape {x.shape}"
+            )
+        if P.size != 9:
+            raise ValueError(f"{name}: P must be a 3x3 covariance, got shape {P.shape}")
+        self.x, self.P = x.reshape(3), P.reshape(3, 3)
         if not np.all(np.isfinite(self.x)) or not np.all(np.isfinite(self.P)):
             raise ValueError(f"{name}: x and P must be finite")
         if not is_spd(self.P):

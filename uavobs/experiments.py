@@ -29,25 +29,44 @@ __all__ = [
 ]
 
 
+RUN_OPTIONS = ("filter", "initial_estimate")
+"""Spec keys that go to ``simulate`` instead of the planner (estimator and filter start)."""
+
+
+def _split_spec(spec: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(planner keys, ``simulate`` options) of a planner spec."""
+    spec = dict(spec)
+    return spec, {k: spec.pop(k) for k in RUN_OPTIONS if k in spec}
+
+
 def make_planner(spec: Mapping[str, Any]):
     """Build a planner from a plain, picklable spec dict.
 
     ``{"kind": "pareto", "algorithm": "ncmowoa", "objective": "mmd", ...}``,
     ``{"kind": "grid", "objective": "mmd", "n": 101}`` or
     ``{"kind": "gradient", "objective": "separation", ...}``; the other keys go to the
-    planner's constructor.
+    planner's constructor, except `RUN_OPTIONS` ("filter": "ukf", "initial_estimate":
+    "random"), which `run_cell` passes to ``simulate``. A key no constructor takes is a
+    ValueError naming it.
     """
+    import inspect
+
     from uavobs import planners
 
-    spec = dict(spec)
+    spec = _split_spec(spec)[0]
     kind = spec.pop("kind", "pareto")
-    if kind == "pareto":
-        return planners.ParetoPlanner(**spec)
-    if kind == "grid":
-        return planners.GridPlanner(**spec)
-    if kind == "gradient":
-        return planners.GradientPlanner(**spec)
-    raise ValueError(f"planner kind: must be pareto, grid or gradient, got {kind!r}")
+    kinds = {"pareto": "ParetoPlanner", "grid": "GridPlanner", "gradient": "GradientPlanner"}
+    if kind not in kinds:
+        raise ValueError(f"planner kind: must be pareto, grid or gradient, got {kind!r}")
+    cls = getattr(planners, kinds[kind])  # GradientPlanner (CasADi) only when asked for
+    accepted = set(inspect.signature(cls).parameters)
+    unknown = sorted(set(spec) - accepted)
+    if unknown:
+        raise ValueError(
+            f"planner spec: {', '.join(map(repr, unknown))} not an option of the {kind} "
+            f"planner; options: {', '.join(sorted(accepted | {'kind', *RUN_OPTIONS}))}"
+        )
+    return cls(**spec)
 
 
 @dataclass(frozen=True)
@@ -104,7 +123,28 @@ def cells_for(
     seeds: Iterable[int],
     steps: int | None = None,
 ) -> list[Cell]:
-    """The full product scenarios x planners x seeds as a list of cells."""
+    """The full product scenarios x planners x seeds as a list of cells.
+
+    Each planner spec is checked here (`make_planner` and the `RUN_OPTIONS` values), so a
+    misspelt key fails before any run, not in a worker."""
+    from uavobs.simulation import FILTERS, INITIAL_ESTIMATES
+
+    for name, spec in planners.items():
+        try:
+            make_planner(spec)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"planner {name!r}: {exc}") from None
+        run_options = _split_spec(spec)[1]
+        if run_options.get("filter", "ekf") not in FILTERS:
+            raise ValueError(
+                f"planner {name!r}: filter must be one of {', '.join(FILTERS)}, "
+                f"got {run_options['filter']!r}"
+            )
+        if run_options.get("initial_estimate", "scenario") not in INITIAL_ESTIMATES:
+            raise ValueError(
+                f"planner {name!r}: initial_estimate must be one of "
+                f"{', '.join(INITIAL_ESTIMATES)}, got {run_options['initial_estimate']!r}"
+            )
     seeds = [int(s) for s in seeds]
     return [
         Cell(sn, sc, pn, tuple(sorted(dict(spec).items())), seed, steps)
@@ -140,9 +180,8 @@ def run_cell(cell: Cell, out_dir: str) -> str:
     """Run one cell and save it (atomically); returns the base path. Runs in any worker."""
     from uavobs.simulation import simulate
 
-    run = simulate(
-        cell.scenario, make_planner(dict(cell.planner)), seed=cell.seed, steps=cell.steps
-    )
+    spec, options = _split_spec(dict(cell.planner))
+    run = simulate(cell.scenario, make_planner(spec), seed=cell.seed, steps=cell.steps, **options)
     run.meta.update(
         {
             "scenario_name": cell.scenario_name,

@@ -48,6 +48,7 @@ from uavobs.planners import (
     _decision,
     _finish,
     control_grid,
+    decision_settings,
     feasible_front,
     resolve_objective,
 )
@@ -521,6 +522,7 @@ class GradientPlanner:
             "max_gap": self.max_gap,
             "n_refine": self.n_refine,
             "decision": type(self.decision).__name__,
+            "decision_settings": decision_settings(self.decision),
             "max_iter": self.max_iter,
             "tol": self.tol,
             "fallback_grid": self.fallback_grid,

@@ -8,6 +8,7 @@ The simulation knows planners only through the ``Planner`` protocol.
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,7 +18,7 @@ import numpy as np
 from pymoo.core.population import Population
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs.problems.step import OBJECTIVES, StepProblem
+from uavobs.problems.step import MODEL_OBJECTIVE, StepProblem, resolve_objective
 from uavobs.scenario import Scenario
 
 __all__ = [
@@ -31,21 +32,8 @@ __all__ = [
     "MODEL_OBJECTIVE",
     "control_grid",
     "feasible_front",
+    "decision_settings",
 ]
-
-MODEL_OBJECTIVE = {"moo1": "mmd", "moo2": "separation", "moo3": "fisher"}
-"""The paper's model names (MOO1, MOO2) and ours (MOO3) -> StepProblem objective."""
-
-
-def resolve_objective(objective: str) -> str:
-    """A StepProblem objective from its own name or a model name (moo1, moo2, moo3)."""
-    name = MODEL_OBJECTIVE.get(objective, objective)
-    if name not in OBJECTIVES:
-        raise ValueError(
-            f"objective: must be one of {', '.join(OBJECTIVES)} or "
-            f"{', '.join(MODEL_OBJECTIVE)}, got {objective!r}"
-        )
-    return name
 
 
 @dataclass(frozen=True)
@@ -121,7 +109,31 @@ def _decision(decision):
         from uavobs.decision import TopsisCritic
 
         return TopsisCritic()
+    if not callable(getattr(decision, "do", None)):
+        raise TypeError(
+            "decision: expected a pymoo DecisionMaking (an object whose do(F) returns the "
+            f"index of the pick), got {decision!r}"
+        )
     return decision
+
+
+def decision_settings(decision) -> dict[str, Any]:
+    """A decision rule's plain public settings for a run record (numbers, strings, arrays of
+    numbers, e.g. PseudoWeights' ``weights``; objects are left out). The record names the
+    class under "decision" and these under "decision_settings"."""
+    options: dict[str, Any] = {}
+    for key, value in sorted(vars(decision).items()):
+        if key.startswith("_"):
+            continue
+        if value is None or isinstance(value, bool | int | float | str):
+            options[key] = value
+        elif isinstance(value, np.generic):
+            options[key] = value.item()
+        elif isinstance(value, np.ndarray | list | tuple):
+            arr = np.asarray(value)
+            if arr.dtype.kind in "biuf":
+                options[key] = arr.tolist()
+    return options
 
 
 def _pick(decision, F: np.ndarray) -> int:
@@ -228,11 +240,14 @@ def _direct_evaluate(problem: StepProblem):
 class ParetoPlanner:
     """Run a registry algorithm on each step problem and pick by ``decision``.
 
-    ``algorithm`` is a registry name (ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd);
-    ``objective`` a StepProblem objective (mmd, separation, fisher) or a model name
-    (moo1, moo2, moo3). Population and iterations come from the scenario (N, Tp) unless
-    given, and so does NCMOWOA's spiral constant q (``scenario.spiral_q``) unless
-    ``algorithm_kwargs`` sets ``spiral_q`` (`options`). ``decision`` defaults to TOPSIS-CRITIC.
+    ``algorithm`` is a registry name (ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd) or any
+    pymoo ``Algorithm`` instance (e.g. ``SMSEMOA(pop_size=40)``), which is deep-copied for
+    each step and keeps its own population size and options (then ``pop_size`` and
+    ``algorithm_kwargs`` must be left out); ``objective`` a StepProblem objective (mmd,
+    separation, fisher) or a model name (moo1, moo2, moo3). Population and iterations come
+    from the scenario (N, Tp) unless given, and so does NCMOWOA's spiral constant q
+    (``scenario.spiral_q``) unless ``algorithm_kwargs`` sets ``spiral_q`` (`options`).
+    ``decision`` defaults to TOPSIS-CRITIC.
 
     ``engine`` ("auto", "pymoo" or "arrays", see `ENGINES`): how NCMOWOA is run. The array
     engine gives the same Plan as the pymoo ``Algorithm`` for the same seed (same draws,
@@ -254,18 +269,35 @@ class ParetoPlanner:
         engine: str = "auto",
         mmd_method: str | None = None,
     ) -> None:
-        from uavobs.algorithms.registry import ALGORITHMS
+        from pymoo.core.algorithm import Algorithm
 
-        if algorithm not in ALGORITHMS:
+        from uavobs._checks import check_int
+        from uavobs.algorithms.registry import ALGORITHMS, default_termination
+
+        self._template = None
+        if isinstance(algorithm, Algorithm):
+            if pop_size is not None or algorithm_kwargs:
+                raise ValueError(
+                    "pop_size, algorithm_kwargs: set them on the Algorithm instance "
+                    f"{type(algorithm).__name__}, not on the planner"
+                )
+            if engine == "arrays":
+                raise ValueError("engine: 'arrays' runs only the registry's 'ncmowoa'")
+            self._template = algorithm
+        elif not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
             raise ValueError(
-                f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}"
+                f"algorithm: must be one of {', '.join(ALGORITHMS)} or a pymoo Algorithm, "
+                f"got {algorithm!r}"
             )
+        check_int("pop_size", pop_size, 4, allow_none=True)
+        if n_iter is not None:
+            default_termination(n_iter)  # the registry's check of Tp
         objective = resolve_objective(objective)
         if engine not in ENGINES:
             raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
         if mmd_method not in (None, "series", "direct"):
             raise ValueError(f"mmd_method: must be 'series' or 'direct', got {mmd_method!r}")
-        self.algorithm = algorithm
+        self.algorithm = type(algorithm).__name__ if self._template is not None else algorithm
         self.objective = objective
         self.decision = _decision(decision)
         self.pop_size = pop_size
@@ -274,7 +306,8 @@ class ParetoPlanner:
         self.engine = engine
         self.mmd_method = mmd_method
         array_ok = (
-            algorithm == "ncmowoa"
+            self._template is None
+            and algorithm == "ncmowoa"
             and set(self.algorithm_kwargs) <= _ARRAY_OPTIONS
             # a pre-evaluated initial Population is the pymoo class's business
             and not isinstance(self.algorithm_kwargs.get("sampling"), Population)
@@ -294,10 +327,15 @@ class ParetoPlanner:
             "algorithm": self.algorithm,
             "objective": self.objective,
             "decision": type(self.decision).__name__,
+            "decision_settings": decision_settings(self.decision),
             "pop_size": self.pop_size,
             "n_iter": self.n_iter,
             "algorithm_kwargs": dict(self.algorithm_kwargs),
         }
+        if self._template is not None:
+            # an Algorithm instance: its class and the population it carries
+            d["algorithm_class"] = f"{type(self._template).__module__}.{self.algorithm}"
+            d["pop_size"] = getattr(self._template, "pop_size", None)
         d["engine"] = self.engine
         d["mmd_method"] = self.mmd_method or "series"
         return d
@@ -323,9 +361,12 @@ class ParetoPlanner:
         """
         from uavobs.algorithms.registry import default_termination, get_algorithm
 
-        pop = self.pop_size or scenario.pop_size
-        n_iter = self.n_iter or scenario.n_iter
-        algo = get_algorithm(self.algorithm, pop_size=pop, **self.options(scenario))
+        n_iter = scenario.n_iter if self.n_iter is None else self.n_iter
+        if self._template is not None:
+            algo = copy.deepcopy(self._template)
+        else:
+            pop = scenario.pop_size if self.pop_size is None else self.pop_size
+            algo = get_algorithm(self.algorithm, pop_size=pop, **self.options(scenario))
         # setup + run instead of minimize(): minimize deep-copies the algorithm every call
         algo.setup(problem, termination=default_termination(n_iter), seed=int(seed), verbose=False)
         while algo.has_next():
@@ -347,8 +388,8 @@ class ParetoPlanner:
         from uavobs.algorithms.ncmowoa import ncmowoa_arrays
         from uavobs.algorithms.registry import default_termination
 
-        pop = self.pop_size or scenario.pop_size
-        n_iter = self.n_iter or scenario.n_iter
+        pop = scenario.pop_size if self.pop_size is None else self.pop_size
+        n_iter = scenario.n_iter if self.n_iter is None else self.n_iter
         # the registry's checks, so that both engines accept the same settings
         if not (isinstance(pop, int) and pop >= 4):
             raise ValueError(f"pop_size: must be an integer >= 4, got {pop!r}")
@@ -422,6 +463,7 @@ class GridPlanner:
             "objective": self.objective,
             "n": self.n,
             "decision": type(self.decision).__name__,
+            "decision_settings": decision_settings(self.decision),
         }
 
     def plan(self, state: StepState) -> Plan:

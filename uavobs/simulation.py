@@ -26,11 +26,11 @@ from uavobs._io import atomic_write_files
 from uavobs.dynamics import step as move
 from uavobs.estimation import BiasEKF, BiasUKF, nees
 from uavobs.metrics import itae
-from uavobs.planners import Planner, StepState
+from uavobs.planners import Plan, Planner, StepState
 from uavobs.scenario import Scenario
 from uavobs.sensing import measure_bearing, wrap
 
-__all__ = ["simulate", "Run", "RUN_FORMAT", "streams"]
+__all__ = ["simulate", "Run", "RUN_FORMAT", "streams", "INITIAL_ESTIMATES"]
 
 RUN_FORMAT = "uavobs.run/1"
 
@@ -65,12 +65,57 @@ ARRAYS: dict[str, tuple[str, str]] = {
 
 
 def streams(seed: int) -> dict[str, np.random.SeedSequence]:
-    """The four independent streams of one master ``seed`` (SeedSequence.spawn)."""
+    """The independent streams of one master ``seed`` (SeedSequence.spawn): process and
+    measurement noise, the compound-eye samples, the algorithms' seeds and the initial
+    estimate (``simulate(initial_estimate="random")``). Spawned children depend only on
+    their index, so the fifth stream left the first four as they were."""
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
     ss = np.random.SeedSequence(int(seed))
-    proc, meas, samp, algo = ss.spawn(4)
-    return {"process": proc, "measurement": meas, "samples": samp, "algorithm": algo}
+    proc, meas, samp, algo, init = ss.spawn(5)
+    return {
+        "process": proc,
+        "measurement": meas,
+        "samples": samp,
+        "algorithm": algo,
+        "initial": init,
+    }
+
+
+INITIAL_ESTIMATES = ("scenario", "random")
+"""``simulate``'s initial estimates: the scenario's ``estimate_start`` (the paper's fixed
+start), or one drawn per seed from N(truth, P0), the set-up of a NEES Monte Carlo test."""
+
+
+def _checked_control(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.ndarray:
+    """``plan.control`` as a (2,) float array, or ValueError naming the planner and step:
+    a control must be finite and inside the scenario's bounds (the speed limits and the
+    turn-rate limit of eq. 3), which the closed loop does not clip."""
+    who = f"planner {type(planner).__name__} at step {k}"
+    if not isinstance(plan, Plan):
+        raise TypeError(f"{who}: plan() must return a uavobs.planners.Plan, got {plan!r}")
+    try:
+        u = np.asarray(plan.control, dtype=float)
+    except (TypeError, ValueError):
+        u = np.full(0, np.nan)
+    if u.shape != (2,) or not np.all(np.isfinite(u)):
+        raise ValueError(
+            f"{who}: Plan.control must be 2 finite numbers (V [m/s], turn rate [rad/s]), "
+            f"got {plan.control!r}"
+        )
+    lo, hi = scenario.xl, scenario.xu
+    slack = 1e-9 * np.maximum(1.0, np.abs(hi - lo))
+    if np.any(u < lo - slack) or np.any(u > hi + slack):
+        raise ValueError(
+            f"{who}: Plan.control {u.tolist()} is outside the bounds V in "
+            f"[{lo[0]:g}, {hi[0]:g}] m/s, turn rate in [{lo[1]:g}, {hi[1]:g}] rad/s"
+        )
+    if np.shape(plan.objectives) != (2,) or np.ndim(plan.j_hat) != 0:
+        raise ValueError(
+            f"{who}: Plan.objectives must be 2 numbers (f1, f2) and Plan.j_hat one number "
+            f"(NaN where not computed), got {plan.objectives!r} and {plan.j_hat!r}"
+        )
+    return u
 
 
 @dataclass
@@ -113,8 +158,10 @@ class Run:
             algorithm_seed=int(algo_seeds[k]),
         )
 
-    def summary(self) -> dict[str, float]:
-        """Final errors and ITAE values (ITAE with t_k = k dt over the K + 1 states)."""
+    def summary(self) -> dict[str, float | None]:
+        """Final errors and ITAE values (ITAE with t_k = k dt over the K + 1 states);
+        ``itae_observability`` is None when a step's ``j_hat`` is not finite (a planner that
+        does not compute J-hat reports NaN)."""
         dt = self.scenario.dt
         le, be = self.arrays["localization_error"], self.arrays["bias_error"]
         j = self.arrays["j_hat"]
@@ -125,8 +172,9 @@ class Run:
             "itae_localization": itae(le, dt),
             "itae_bias_rad": itae(be, dt),
             "itae_bias_deg": itae(np.degrees(be), dt),
-            # J-hat belongs to step k's move, t_{k+1} = (k + 1) dt
-            "itae_observability": itae(j, dt, t0=dt),
+            # J-hat belongs to step k's move, t_{k+1} = (k + 1) dt; None when the planner
+            # reported no J-hat (NaN) on some step
+            "itae_observability": itae(j, dt, t0=dt) if np.all(np.isfinite(j)) else None,
             "mean_step_time_s": float(np.mean(self.arrays["step_time"])),
             "infeasible_steps": int(np.sum(~self.arrays["feasible"].astype(bool))),
         }
@@ -228,9 +276,13 @@ class Run:
                 "est_x": a["estimates"][1:, 0],
                 "est_y": a["estimates"][1:, 1],
                 "est_bias": a["estimates"][1:, 2],
+                "sigma_x": np.sqrt(a["covariances"][1:, 0, 0]),
+                "sigma_y": np.sqrt(a["covariances"][1:, 1, 1]),
+                "sigma_bias": np.sqrt(a["covariances"][1:, 2, 2]),
                 "localization_error": a["localization_error"][1:],
                 "bias_error": a["bias_error"][1:],
                 "measurement": a["measurements"],
+                "innovation": a["innovations"],
                 "f1": a["f1"],
                 "f2": a["f2"],
                 "j_hat": a["j_hat"],
@@ -294,12 +346,18 @@ def simulate(
     steps: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     filter: str = "ekf",  # noqa: A002 (the user-facing name)
+    initial_estimate: str = "scenario",
 ) -> Run:
     """Run the closed loop of Fig. 8 for ``steps`` (default K = duration / dt) steps.
 
     ``progress(done, total)`` is called after each step. ``filter`` is the estimator:
     "ekf" (the paper's, `BiasEKF`) or "ukf" (`BiasUKF`); it is recorded in
-    ``Run.meta["filter"]``. Returns a ``Run``.
+    ``Run.meta["filter"]``. ``initial_estimate`` (`INITIAL_ESTIMATES`): "scenario" starts
+    the filter at ``scenario.estimate_start``; "random" draws the start from N(truth, P0)
+    with the seed's own stream, so the initial error differs from seed to seed (recorded
+    in ``Run.meta["initial_estimate"]``; the start is ``estimates[0]``). Each plan's control
+    must be finite and within the scenario's bounds (ValueError naming the planner and the
+    step). Returns a ``Run``.
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
@@ -309,6 +367,11 @@ def simulate(
         raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
     if filter not in FILTERS:
         raise ValueError(f"filter: must be one of {', '.join(map(repr, FILTERS))}, got {filter!r}")
+    if initial_estimate not in INITIAL_ESTIMATES:
+        raise ValueError(
+            f"initial_estimate: must be one of {', '.join(map(repr, INITIAL_ESTIMATES))}, "
+            f"got {initial_estimate!r}"
+        )
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected a callable progress(done, total), got {progress!r}")
     K = scenario.n_steps if steps is None else steps
@@ -322,8 +385,12 @@ def simulate(
     algo_seeds = np.random.default_rng(st["algorithm"]).integers(0, 2**31 - 1, size=K)
 
     x_true = np.array([*scenario.target, scenario.bias])
+    x0 = np.array(scenario.estimate_start, dtype=float)
+    if initial_estimate == "random":
+        draw = np.random.default_rng(st["initial"]).standard_normal(3)
+        x0 = x_true + np.linalg.cholesky(scenario.P0) @ draw
     ekf = FILTERS[filter](
-        x=np.array(scenario.estimate_start),
+        x=x0,
         P=scenario.P0,
         R=scenario.R,
         Qx=np.diag(scenario.state_process_noise),
@@ -358,7 +425,7 @@ def simulate(
         t0 = time.perf_counter()
         plan = planner.plan(state)
         times[k] = time.perf_counter() - t0
-        u = np.asarray(plan.control, dtype=float)
+        u = _checked_control(plan, scenario, k, planner)
         pos[k + 1], head[k + 1] = move(pos[k], head[k], u, scenario.dt, pstd, rng_proc)
         z = measure_bearing(
             pos[k + 1], scenario.target, scenario.bias, scenario.bearing_noise_std, rng_meas
@@ -405,5 +472,10 @@ def simulate(
         seed=int(seed),
         planner=planner.describe(),
         arrays=arrays,
-        meta={"uavobs_version": __version__, "steps": K, "filter": filter},
+        meta={
+            "uavobs_version": __version__,
+            "steps": K,
+            "filter": filter,
+            "initial_estimate": initial_estimate,
+        },
     )

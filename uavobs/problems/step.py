@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pymoo.core.problem import Problem
 
+from uavobs._checks import check_real
 from uavobs.barrier import barrier_constraint
 from uavobs.dynamics import nominal_position
 from uavobs.estimation import is_spd, measurement_jacobian
@@ -15,6 +16,8 @@ from uavobs.sensing import bearing, wrap
 __all__ = [
     "StepProblem",
     "OBJECTIVES",
+    "MODEL_OBJECTIVE",
+    "resolve_objective",
     "SEPARATION_CAP",
     "safe_distance_objective",
     "separation_objective",
@@ -22,6 +25,21 @@ __all__ = [
 ]
 
 OBJECTIVES = ("mmd", "separation", "fisher")
+MODEL_OBJECTIVE = {"moo1": "mmd", "moo2": "separation", "moo3": "fisher"}
+"""The paper's model names (MOO1, MOO2) and ours (MOO3) -> StepProblem objective."""
+
+
+def resolve_objective(objective: str) -> str:
+    """A StepProblem objective from its own name or a model name (moo1, moo2, moo3)."""
+    name = MODEL_OBJECTIVE.get(objective, objective)
+    if name not in OBJECTIVES:
+        raise ValueError(
+            f"objective: must be one of {', '.join(OBJECTIVES)} or "
+            f"{', '.join(MODEL_OBJECTIVE)}, got {objective!r}"
+        )
+    return name
+
+
 SEPARATION_CAP = 1e12
 """Cap on MOO2's 1/sigma² where the separation angle sigma is 0 (finite, documented)."""
 
@@ -89,23 +107,24 @@ class StepProblem(Problem):
     ) -> None:
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
-        if objective not in OBJECTIVES:
-            raise ValueError(
-                f"objective: must be one of {', '.join(OBJECTIVES)}, got {objective!r}"
-            )
+        objective = resolve_objective(objective)
         position = np.asarray(position, dtype=float)
         target_estimate = np.asarray(target_estimate, dtype=float)
         if position.shape != (2,) or not np.all(np.isfinite(position)):
             raise ValueError(f"position: expected 2 finite numbers [m], got {position!r}")
-        if target_estimate.shape[0] not in (2, 3) or not np.all(np.isfinite(target_estimate)):
+        if (
+            target_estimate.ndim != 1
+            or target_estimate.shape[0] not in (2, 3)
+            or not np.all(np.isfinite(target_estimate))
+        ):
             raise ValueError(
-                f"target_estimate: expected 2 finite numbers [m], got {target_estimate!r}"
+                "target_estimate: expected 2 finite numbers [m] (or 3 with the bias [rad]), "
+                f"got {target_estimate!r}"
             )
         if target_estimate.shape[0] == 3:
             bias_estimate = float(target_estimate[2])
             target_estimate = target_estimate[:2]
-        if not np.isfinite(heading):
-            raise ValueError(f"heading: must be finite [rad], got {heading!r}")
+        heading = check_real("heading", heading)
         if objective == "fisher":
             if covariance is None:
                 raise ValueError("covariance: required (3x3) for objective='fisher'")

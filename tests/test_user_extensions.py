@@ -1,0 +1,215 @@
+"""What a tracking researcher plugs in: own planners, pymoo Algorithm instances, decision
+rules, random filter starts, sweep options, and the errors for misuse."""
+
+import numpy as np
+import pytest
+
+from uavobs.estimation import BiasEKF
+from uavobs.experiments import cells_for, load_results, run_sweep
+from uavobs.planners import GridPlanner, ParetoPlanner, Plan
+from uavobs.problems import StepProblem
+from uavobs.scenario import Scenario
+from uavobs.simulation import Run, simulate, streams
+
+
+class FixedPlanner:
+    """A user's planner: always the same control, with a given J-hat."""
+
+    def __init__(self, control, j_hat=1.0):
+        self.control, self.j_hat = control, j_hat
+
+    def plan(self, state):
+        return Plan(
+            control=self.control,  # as given: the loop checks it
+            objectives=np.zeros(2),
+            j_hat=self.j_hat,
+            front_size=1,
+            feasible=True,
+            front_X=np.zeros((1, 2)),
+            front_F=np.zeros((1, 2)),
+        )
+
+    def describe(self):
+        return {"planner": "fixed"}
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Scenario.paper()
+
+
+def test_own_planner_runs_and_is_recorded(paper):
+    run = simulate(paper, FixedPlanner([20.0, 0.1]), seed=0, steps=3)
+    np.testing.assert_array_equal(run.controls, [[20.0, 0.1]] * 3)
+    assert run.planner == {"planner": "fixed"}
+
+
+@pytest.mark.parametrize(
+    "control, match",
+    [
+        (
+            [1000.0, 10.0],
+            r"planner FixedPlanner at step 0: Plan.control \[1000.0, 10.0\] is "
+            r"outside the bounds V in \[10, 40\] m/s",
+        ),
+        ([20.0, -0.5], "outside the bounds"),
+        ([np.nan, 0.0], "Plan.control must be 2 finite numbers"),
+        ([20.0, 0.0, 1.0], "Plan.control must be 2 finite numbers"),
+        (5.0, "Plan.control must be 2 finite numbers"),
+        ("fast", "Plan.control must be 2 finite numbers"),
+    ],
+)
+def test_bad_controls_name_the_planner_and_step(paper, control, match):
+    with pytest.raises(ValueError, match=match):
+        simulate(paper, FixedPlanner(control), seed=0, steps=2)
+
+
+def test_controls_at_the_bounds_are_accepted(paper):
+    lo, hi = paper.xl, paper.xu
+    for u in (lo, hi, [lo[0], hi[1]]):
+        simulate(paper, FixedPlanner(u), seed=0, steps=1)
+
+
+def test_a_plan_must_be_a_plan(paper):
+    class Bad(FixedPlanner):
+        def plan(self, state):
+            return {"control": [20.0, 0.0]}
+
+    with pytest.raises(TypeError, match="plan\\(\\) must return a uavobs.planners.Plan"):
+        simulate(paper, Bad([20.0, 0.0]), seed=0, steps=1)
+
+
+def test_a_planner_without_j_hat_can_be_summarised_and_saved(paper, tmp_path):
+    run = simulate(paper, FixedPlanner([20.0, 0.0], j_hat=float("nan")), seed=0, steps=3)
+    s = run.summary()
+    assert s["itae_observability"] is None
+    assert np.isfinite(s["itae_localization"])
+    run.save(tmp_path / "r")
+    assert Run.load(tmp_path / "r").summary()["itae_observability"] is None
+
+
+def test_random_initial_estimate_is_drawn_from_truth_and_p0(paper):
+    truth = np.array([*paper.target, paper.bias])
+    planner = GridPlanner(n=2)
+    starts = np.array(
+        [
+            simulate(paper, planner, seed=s, steps=1, initial_estimate="random").estimates[0]
+            for s in range(300)
+        ]
+    )
+    again = simulate(paper, planner, seed=7, steps=1, initial_estimate="random")
+    np.testing.assert_array_equal(again.estimates[0], starts[7])
+    assert again.meta["initial_estimate"] == "random"
+    z = (starts - truth) / np.sqrt(np.diag(paper.P0))
+    # standard normal per component: mean within 4 standard errors, variance near 1
+    assert np.all(np.abs(z.mean(axis=0)) < 4 / np.sqrt(len(z)))
+    assert np.all(np.abs(z.var(axis=0) - 1) < 0.25)
+    fixed = simulate(paper, planner, seed=7, steps=1)
+    np.testing.assert_array_equal(fixed.estimates[0], paper.estimate_start)
+    assert fixed.meta["initial_estimate"] == "scenario"
+    with pytest.raises(ValueError, match="initial_estimate: must be one of"):
+        simulate(paper, planner, seed=0, steps=1, initial_estimate="truth")
+
+
+def test_the_fifth_stream_leaves_the_first_four_as_they_were():
+    st = streams(11)
+    old = np.random.SeedSequence(11).spawn(4)
+    for name, ss in zip(("process", "measurement", "samples", "algorithm"), old, strict=True):
+        assert st[name].generate_state(4).tolist() == ss.generate_state(4).tolist()
+
+
+def test_frame_has_innovations_and_standard_deviations(paper):
+    pytest.importorskip("pandas")
+    run = simulate(paper, GridPlanner(n=5), seed=0, steps=4)
+    df = run.to_frame()
+    np.testing.assert_array_equal(df["innovation"], run.innovations)
+    np.testing.assert_allclose(df["sigma_x"] ** 2, run.covariances[1:, 0, 0])
+    np.testing.assert_allclose(df["sigma_bias"] ** 2, run.covariances[1:, 2, 2])
+
+
+def test_pareto_planner_takes_a_pymoo_algorithm_instance(paper):
+    from pymoo.algorithms.moo.sms import SMSEMOA
+
+    def run():
+        planner = ParetoPlanner(SMSEMOA(pop_size=12), "moo1", n_iter=5)
+        return simulate(paper, planner, seed=2, steps=2)
+
+    a, b = run(), run()
+    np.testing.assert_array_equal(a.controls, b.controls)
+    assert np.all(a.n_evals == 12 * 6)
+    assert a.planner["algorithm"] == "SMSEMOA"
+    assert a.planner["algorithm_class"] == "pymoo.algorithms.moo.sms.SMSEMOA"
+    assert a.planner["pop_size"] == 12
+    with pytest.raises(ValueError, match="set them on the Algorithm instance SMSEMOA"):
+        ParetoPlanner(SMSEMOA(), pop_size=20)
+    with pytest.raises(ValueError, match="engine: 'arrays' runs only"):
+        ParetoPlanner(SMSEMOA(), engine="arrays")
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"pop_size": 0}, ValueError, "pop_size: must be an integer >= 4"),
+        ({"n_iter": 0}, ValueError, "n_iter: must be an integer >= 1"),
+        ({"n_iter": -1}, ValueError, "n_iter: must be an integer >= 1"),
+        ({"decision": "topsis"}, TypeError, "decision: expected a pymoo DecisionMaking"),
+        ({"algorithm": 3}, ValueError, "algorithm: must be one of .* or a pymoo Algorithm"),
+    ],
+)
+def test_pareto_planner_rejects_bad_settings_by_name(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        ParetoPlanner(**kwargs)
+
+
+def test_grid_planner_rejects_a_decision_without_do():
+    with pytest.raises(TypeError, match="decision: expected a pymoo DecisionMaking"):
+        GridPlanner(decision=lambda F: 0)
+
+
+def test_the_record_keeps_the_decision_rules_settings(paper):
+    from pymoo.mcdm.pseudo_weights import PseudoWeights
+
+    planner = GridPlanner(n=5, decision=PseudoWeights(np.array([0.3, 0.7])))
+    d = simulate(paper, planner, seed=0, steps=1).planner
+    assert d["decision"] == "PseudoWeights"
+    assert d["decision_settings"]["weights"] == [0.3, 0.7]
+
+
+def test_sweep_specs_are_checked_before_any_run(paper):
+    scenarios = {"paper": paper}
+    with pytest.raises(ValueError, match="planner 'p': planner spec: 'nn' not an option"):
+        cells_for(scenarios, {"p": {"kind": "grid", "nn": 3}}, [0])
+    with pytest.raises(ValueError, match="planner 'p': filter must be one of ekf, ukf"):
+        cells_for(scenarios, {"p": {"kind": "grid", "filter": "kf"}}, [0])
+    with pytest.raises(ValueError, match="planner 'p': initial_estimate must be one of"):
+        cells_for(scenarios, {"p": {"kind": "grid", "initial_estimate": "x"}}, [0])
+
+
+def test_sweeps_run_the_ukf_from_random_starts(paper, tmp_path):
+    spec = {"kind": "grid", "n": 5, "filter": "ukf", "initial_estimate": "random"}
+    cells = cells_for({"paper": paper}, {"ukf": spec, "ekf": {"kind": "grid", "n": 5}}, [0], 2)
+    run_sweep(cells, tmp_path)
+    runs = load_results(cells, tmp_path)
+    ukf, ekf = runs["paper__ukf__seed0__steps2"], runs["paper__ekf__seed0__steps2"]
+    assert (ukf.meta["filter"], ukf.meta["initial_estimate"]) == ("ukf", "random")
+    assert (ekf.meta["filter"], ekf.meta["initial_estimate"]) == ("ekf", "scenario")
+    same = simulate(
+        paper, GridPlanner(n=5), seed=0, steps=2, filter="ukf", initial_estimate="random"
+    )
+    np.testing.assert_array_equal(ukf.estimates, same.estimates)
+
+
+def test_step_problem_takes_model_names_and_names_bad_fields(paper):
+    args = dict(position=[0.0, 0.0], heading=0.0, target_estimate=[300.0, 300.0])
+    assert StepProblem(paper, objective="moo2", **args).objective == "separation"
+    with pytest.raises(ValueError, match="target_estimate: expected 2 finite numbers"):
+        StepProblem(paper, **{**args, "target_estimate": 5.0})
+    with pytest.raises(TypeError, match="heading: must be a finite number"):
+        StepProblem(paper, **{**args, "heading": None})
+
+
+def test_filter_names_a_bad_state_size():
+    with pytest.raises(ValueError, match=r"BiasEKF: x must be the 3 numbers"):
+        BiasEKF(x=[0.0, 0.0], P=np.eye(3), R=1e-4)
+    with pytest.raises(ValueError, match=r"BiasEKF: P must be a 3x3 covariance"):
+        BiasEKF(x=[0.0, 0.0, 0.0], P=np.eye(2), R=1e-4)
