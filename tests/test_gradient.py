@@ -157,9 +157,10 @@ def test_epsilon_front_within_igd_001_of_grid_reference(short_run, objective):
 def test_one_point_moo3_front_is_scored_on_the_feasible_range():
     """Step 33 of the MOO1 NCMOWOA seed-0 run: on MOO3 both objectives share one minimiser.
 
-    The grid's one point sits 4.9e-5 rad/s inside the barrier boundary, where IPOPT's lies,
-    so IPOPT's point dominates it by 0.116 m² in f1 (of 14874 m²): 0.116 "IGD" in raw
-    units, 7e-5 on the feasible grid's range, and 0 by IGD+.
+    The grid's one point sits 1.7e-4 rad/s inside the barrier boundary, where IPOPT's lies,
+    so IPOPT's point dominates it by 0.40 m² in f1 (of 14,996 m²): 0.40 "IGD" in raw
+    units, 2.5e-4 on the feasible grid's range (measured at the current code), and 0 by
+    IGD+ (README, "Gradient baselines").
     """
     from uavobs.planners import ParetoPlanner
 
