@@ -33,6 +33,11 @@ class FixedPlanner:
         return {"planner": "fixed"}
 
 
+def simulate_state(scenario):
+    """The first StepState of a run of ``scenario``."""
+    return simulate(scenario, GridPlanner(n=2), seed=0, steps=1).state(0)
+
+
 @pytest.fixture(scope="module")
 def paper():
     return Scenario.paper()
@@ -144,6 +149,10 @@ def test_pareto_planner_takes_a_pymoo_algorithm_instance(paper):
         ParetoPlanner(SMSEMOA(), pop_size=20)
     with pytest.raises(ValueError, match="engine: 'arrays' runs only"):
         ParetoPlanner(SMSEMOA(), engine="arrays")
+    used = SMSEMOA(pop_size=12)
+    used.setup(ParetoPlanner().problem(simulate_state(paper)), termination=("n_gen", 2))
+    with pytest.raises(ValueError, match="already set up for a problem; pass a fresh one"):
+        ParetoPlanner(used)
 
 
 @pytest.mark.parametrize(

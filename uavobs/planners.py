@@ -283,6 +283,11 @@ class ParetoPlanner:
                 )
             if engine == "arrays":
                 raise ValueError("engine: 'arrays' runs only the registry's 'ncmowoa'")
+            if getattr(algorithm, "problem", None) is not None:
+                raise ValueError(
+                    f"algorithm: the {type(algorithm).__name__} instance is already set up for "
+                    "a problem; pass a fresh one (each step solves a copy of it)"
+                )
             self._template = algorithm
         elif not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
             raise ValueError(
