@@ -13,7 +13,8 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
     monkeypatch.setenv("UAVOBS_NOTEBOOK_QUICK", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
+    # the kernel's own backend (inline), as a user gets it: figures must show
+    monkeypatch.delenv("MPLBACKEND", raising=False)
     nb = nbformat.read(path, as_version=4)
     client = nbclient.NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
@@ -29,6 +30,16 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
     assert not errors
     # every code cell ran and the notebook produced output
     assert all(c.get("execution_count") for c in nb.cells if c.cell_type == "code")
+    # every notebook draws, and its figures reach the reader (a library that forces a
+    # non-interactive backend, or a notebook that does, leaves none)
+    images = [
+        o
+        for c in nb.cells
+        if c.cell_type == "code"
+        for o in c.get("outputs", [])
+        if "image/png" in o.get("data", {})
+    ]
+    assert images, f"{path.name} shows no figure"
     assert os.environ["UAVOBS_NOTEBOOK_QUICK"] == "1"
 
 

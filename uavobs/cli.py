@@ -389,6 +389,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     try:
         a = parser.parse_args(argv)
+        import matplotlib
+
+        matplotlib.use("Agg")  # the figures are files: no window, whatever the machine
         if a.command is None:
             raise UsageError("a command is required: map, simulate, reproduce")
         if a.command == "map":

@@ -1,18 +1,19 @@
-"""The paper's figures, drawn with matplotlib (Agg); functions return the Figure."""
+"""The paper's figures, drawn with matplotlib; functions return the Figure.
+
+The backend is the caller's: a notebook shows the figures inline, the CLI selects Agg
+before it draws (`uavobs.cli.main`), and `png_bytes` renders any figure to PNG.
+"""
 
 from __future__ import annotations
 
 import io
 from collections.abc import Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
-
-from uavobs.observability import ObservabilityMap  # noqa: E402
+from uavobs.observability import ObservabilityMap
 
 __all__ = [
     "png_bytes",
@@ -141,6 +142,7 @@ def plot_estimation(run, pcrlb: np.ndarray | None = None):
     ax[1, 1].axhline(1.0, color="tab:red", ls="--", lw=0.9, label="unobservability line")
     _save_safe_log(ax[1, 1], run.j_hat)
     ax[1, 1].set_xlabel("t [s]")
+    ax[1, 1].set_ylabel(r"$\hat J$")
     ax[1, 1].set_title("(d) distributional observability")
     ax[1, 1].legend(fontsize=8)
     return fig
@@ -171,6 +173,8 @@ def plot_comparison(groups: dict, title: str = "", with_estimates: bool = True):
                 e[:, 0], e[:, 1], ".-", ms=1.5, lw=0.6, label=f"{label} (seed {runs[0].seed})"
             )
         ax[0].plot(*next(iter(groups.values()))[0].scenario.target, "*", color="tab:red", ms=12)
+        ax[0].set_xlabel("x [m]")
+        ax[0].set_ylabel("y [m]")
         ax[0].set_title("(a) target estimation trajectories")
         ax[0].legend(fontsize=7)
         i = 1
@@ -185,11 +189,20 @@ def plot_comparison(groups: dict, title: str = "", with_estimates: bool = True):
     ):
         a_.set_yscale("log")
         a_.set_xlabel("t [s]")
+        a_.set_ylabel(name)
         a_.set_title(name)
         a_.legend(fontsize=7)
     if title:
         fig.suptitle(title)
     return fig
+
+
+_ITAE_UNITS = {
+    "itae_localization": "m s²",
+    "itae_bias_deg": "deg s²",
+    "itae_bias_rad": "rad s²",
+    "itae_observability": "s²",
+}
 
 
 def plot_itae_bars(table: dict, keys=("itae_localization", "itae_bias_deg", "itae_observability")):
@@ -203,5 +216,6 @@ def plot_itae_bars(table: dict, keys=("itae_localization", "itae_bias_deg", "ita
         hi = [np.percentile(v, 75) - m for m, v in zip(med, vals, strict=True)]
         a_.bar(labels, med, yerr=[lo, hi], capsize=3, color="tab:blue", alpha=0.8)
         a_.set_title(f"{key} / 1e3")
+        a_.set_ylabel(f"ITAE / 1e3 [{_ITAE_UNITS.get(key, '-')}]")
         a_.tick_params(axis="x", rotation=30)
     return fig
