@@ -222,3 +222,12 @@ def test_filter_names_a_bad_state_size():
         BiasEKF(x=[0.0, 0.0], P=np.eye(3), R=1e-4)
     with pytest.raises(ValueError, match=r"BiasEKF: P must be a 3x3 covariance"):
         BiasEKF(x=[0.0, 0.0, 0.0], P=np.eye(2), R=1e-4)
+
+
+def test_numpy_integer_population_on_both_engines(paper):
+    runs = [
+        simulate(paper, ParetoPlanner(pop_size=np.int64(12), n_iter=3, engine=e), seed=0, steps=2)
+        for e in ("arrays", "pymoo")
+    ]
+    np.testing.assert_array_equal(runs[0].controls, runs[1].controls)
+    assert np.all(runs[0].n_evals == 12 * 4)

@@ -18,6 +18,7 @@ import numpy as np
 from pymoo.core.population import Population
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
+from uavobs._checks import check_int
 from uavobs.problems.step import MODEL_OBJECTIVE, StepProblem, resolve_objective
 from uavobs.scenario import Scenario
 
@@ -271,7 +272,6 @@ class ParetoPlanner:
     ) -> None:
         from pymoo.core.algorithm import Algorithm
 
-        from uavobs._checks import check_int
         from uavobs.algorithms.registry import ALGORITHMS, default_termination
 
         self._template = None
@@ -396,8 +396,7 @@ class ParetoPlanner:
         pop = scenario.pop_size if self.pop_size is None else self.pop_size
         n_iter = scenario.n_iter if self.n_iter is None else self.n_iter
         # the registry's checks, so that both engines accept the same settings
-        if not (isinstance(pop, int) and pop >= 4):
-            raise ValueError(f"pop_size: must be an integer >= 4, got {pop!r}")
+        pop = check_int("pop_size", pop, 4)
         default_termination(n_iter)
         res = ncmowoa_arrays(
             problem,
