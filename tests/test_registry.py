@@ -99,11 +99,15 @@ def test_evaluation_budget_horizon_with_uneven_batches():
 
     from uavobs.algorithms._termination import iterations_from_termination as it
 
-    # (iterations done, evaluations done, next batch, later batches)
-    assert it(E(2010), 50, (0, 50, 50, 50)) == it(E(2010), 50) == 40
-    assert it(E(2010), 50, (0, 80, 80, 50)) == 38  # 80 + 80 + 37 * 50 >= 2010
-    assert it(E(2010), 50, (0, 30, 30, 30)) == 66  # a swarm of 30 stays 30
-    assert it(E(2010), 50, (7, 2010, 50, 50)) == 7  # the budget is spent
+    # (iterations done, evaluations done, next batch, later batches, doubling)
+    assert it(E(2010), 50, (0, 50, 50, 50, False)) == it(E(2010), 50) == 40
+    assert it(E(2010), 50, (0, 50, 50, 50, True)) == 40
+    assert it(E(2010), 50, (0, 80, 80, 50, False)) == 38  # 80 + 80 + 37 * 50 >= 2010
+    assert it(E(2010), 50, (0, 80, 80, 50, True)) == 38
+    assert it(E(2010), 50, (0, 30, 30, 30, False)) == 66  # a swarm of 30 stays 30
+    # a population of 3 that doubles: 3 + 3 + 6 + 12 + 24 + 48 = 96, then 50 per iteration
+    assert it(E(2010), 50, (0, 3, 3, 50, True)) == 5 + 39
+    assert it(E(2010), 50, (7, 2010, 50, 50, False)) == 7  # the budget is spent
 
 
 @pytest.mark.parametrize(
@@ -115,7 +119,7 @@ def test_evaluation_budget_horizon_with_uneven_batches():
         ("mopso", {}),
     ],
 )
-@pytest.mark.parametrize("n_init", [12, 33])
+@pytest.mark.parametrize("n_init", [3, 5, 12, 33])
 @pytest.mark.parametrize("budget", [500, 517])
 def test_schedule_ends_with_the_budget_after_an_uneven_start(name, overrides, n_init, budget):
     from pymoo.core.callback import Callback
@@ -140,6 +144,25 @@ def test_schedule_ends_with_the_budget_after_an_uneven_start(name, overrides, n_
         from uavobs.algorithms.ncmowoa import a_schedule
 
         assert res.algorithm.a == pytest.approx(a_schedule(len(cb.seen) - 1, len(cb.seen)))
+
+
+@pytest.mark.parametrize("name", ["ncmowoa", "mopso", "moedo"])
+def test_ask_and_tell_with_own_evaluator_keeps_the_even_batch_horizon(name):
+    """An Evaluator of the caller's counts nothing on the algorithm's: Tp stays
+    ceil(E / pop_size) - 1, as before the exact rule."""
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.problems import get_problem
+
+    problem = get_problem("zdt1", n_var=4)
+    algorithm = get_algorithm(name, pop_size=20)
+    algorithm.setup(problem, termination=("n_eval", 200), seed=1)
+    evaluator, seen = Evaluator(), []
+    for _ in range(9):
+        pop = algorithm.ask()
+        evaluator.eval(problem, pop)
+        algorithm.tell(infills=pop)
+        seen.append(algorithm.max_iter)
+    assert set(seen) == {9}
 
 
 def test_mopso_cd_is_reproducible_from_its_seed():

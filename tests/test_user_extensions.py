@@ -75,13 +75,26 @@ def test_controls_at_the_bounds_are_accepted(paper):
         simulate(paper, FixedPlanner(u), seed=0, steps=1)
 
 
-def test_a_plan_must_be_a_plan(paper):
+def test_a_plan_needs_the_plan_fields(paper):
     class Bad(FixedPlanner):
         def plan(self, state):
             return {"control": [20.0, 0.0]}
 
-    with pytest.raises(TypeError, match="plan\\(\\) must return a uavobs.planners.Plan"):
+    with pytest.raises(TypeError, match="must return a uavobs.planners.Plan .*missing control"):
         simulate(paper, Bad([20.0, 0.0]), seed=0, steps=1)
+
+
+def test_a_duck_typed_plan_is_enough(paper):
+    from types import SimpleNamespace
+
+    class Duck(FixedPlanner):
+        def plan(self, state):
+            return SimpleNamespace(
+                control=[20.0, 0.1], objectives=[0.0, 1.0], j_hat=1.0, front_size=1, feasible=True
+            )
+
+    run = simulate(paper, Duck(None), seed=0, steps=2)
+    assert np.all(run.n_evals == 0) and np.all(run.controls == [20.0, 0.1])
 
 
 def test_a_planner_without_j_hat_can_be_summarised_and_saved(paper, tmp_path):
@@ -213,8 +226,12 @@ def test_step_problem_takes_model_names_and_names_bad_fields(paper):
     assert StepProblem(paper, objective="moo2", **args).objective == "separation"
     with pytest.raises(ValueError, match="target_estimate: expected 2 finite numbers"):
         StepProblem(paper, **{**args, "target_estimate": 5.0})
-    with pytest.raises(TypeError, match="heading: must be a finite number"):
+    with pytest.raises(ValueError, match="heading: must be one finite number"):
         StepProblem(paper, **{**args, "heading": None})
+    with pytest.raises(ValueError, match="heading: must be one finite number"):
+        StepProblem(paper, **{**args, "heading": [0.1, 0.2]})
+    # a 0-d array is one number
+    assert StepProblem(paper, **{**args, "heading": np.array(0.3)}).heading == 0.3
 
 
 def test_filter_names_a_bad_state_size():
@@ -231,3 +248,66 @@ def test_numpy_integer_population_on_both_engines(paper):
     ]
     np.testing.assert_array_equal(runs[0].controls, runs[1].controls)
     assert np.all(runs[0].n_evals == 12 * 4)
+
+
+def test_an_instance_keeps_its_own_termination_and_shares_its_callback(paper):
+    from pymoo.core.callback import Callback
+
+    from uavobs.algorithms import NCMOWOA
+
+    class Count(Callback):
+        def __init__(self):
+            super().__init__()
+            self.calls = 0
+
+        def notify(self, algorithm):
+            self.calls += 1
+
+    cb = Count()
+    planner = ParetoPlanner(NCMOWOA(pop_size=12, n_iter=5, callback=cb), "mmd")
+    run = simulate(paper, planner, seed=0, steps=2)
+    assert np.all(run.n_evals == 12 * 6)  # its n_iter = 5, not the scenario's 30
+    assert cb.calls == 2 * 6  # the user's callback saw both steps' generations
+    assert run.planner["algorithm_settings"]["n_iter_requested"] == 5
+    with pytest.raises(ValueError, match="n_iter: the NCMOWOA instance has its own termination"):
+        ParetoPlanner(NCMOWOA(pop_size=12, n_iter=5), n_iter=3)
+
+
+def test_sweep_fingerprints_tell_instances_and_decision_weights_apart(paper):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.mcdm.pseudo_weights import PseudoWeights
+
+    def fingerprint(spec):
+        return cells_for({"paper": paper}, {"p": spec}, [0], steps=1)[0].fingerprint
+
+    a = fingerprint({"algorithm": NSGA2(pop_size=8), "n_iter": 2})
+    assert a == fingerprint({"algorithm": NSGA2(pop_size=8), "n_iter": 2})
+    assert a != fingerprint({"algorithm": NSGA2(pop_size=40), "n_iter": 2})
+    w = fingerprint({"kind": "grid", "decision": PseudoWeights(np.array([0.3, 0.7]))})
+    assert w != fingerprint({"kind": "grid", "decision": PseudoWeights(np.array([0.7, 0.3]))})
+
+
+def test_a_decision_rule_with_slots_is_recorded(paper):
+    class Slotted:
+        __slots__ = ("k",)
+
+        def __init__(self):
+            self.k = 0
+
+        def do(self, F, **kwargs):
+            return self.k
+
+    run = simulate(paper, GridPlanner(n=5, decision=Slotted()), seed=0, steps=1)
+    assert run.planner["decision"] == "Slotted"
+    assert run.planner["decision_settings"] == {"k": 0}
+
+
+def test_cli_main_leaves_a_drawing_callers_backend(monkeypatch):
+    import matplotlib
+    import matplotlib.pyplot  # noqa: F401 (a caller that has drawn)
+
+    from uavobs import cli
+
+    before = matplotlib.get_backend()
+    assert cli.main(["simulate", "--filter", "bogus"]) == 2
+    assert matplotlib.get_backend() == before

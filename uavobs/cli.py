@@ -389,9 +389,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     try:
         a = parser.parse_args(argv)
-        import matplotlib
+        if "matplotlib.pyplot" not in sys.modules:
+            import matplotlib
 
-        matplotlib.use("Agg")  # the figures are files: no window, whatever the machine
+            # the figures are files: no window on any machine; a caller that has drawn
+            # already (a notebook calling main) keeps its own backend
+            matplotlib.use("Agg")
         if a.command is None:
             raise UsageError("a command is required: map, simulate, reproduce")
         if a.command == "map":

@@ -106,15 +106,13 @@ class Cell:
 
 
 def _stable_json(obj: Any) -> Any:
-    """JSON stand-in for a spec value that is not JSON: numpy values by value (as a saved run
-    writes them), any other object by its type (a repr may hold a memory address, different
-    in every process)."""
-    from uavobs.simulation import json_value
+    """JSON stand-in for a spec value that is not JSON (`uavobs._plain.plain`): numpy values by
+    value (as a saved run writes them), an object (an Algorithm instance, a decision rule) by
+    its class and its public settings, never by a repr that may hold a memory address: two
+    instances with other settings under one planner name never share a cached run."""
+    from uavobs._plain import plain
 
-    try:
-        return json_value(obj)
-    except TypeError:
-        return f"<{type(obj).__module__}.{type(obj).__qualname__}>"
+    return plain(obj)
 
 
 def cells_for(

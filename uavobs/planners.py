@@ -119,22 +119,16 @@ def _decision(decision):
 
 
 def decision_settings(decision) -> dict[str, Any]:
-    """A decision rule's plain public settings for a run record (numbers, strings, arrays of
-    numbers, e.g. PseudoWeights' ``weights``; objects are left out). The record names the
-    class under "decision" and these under "decision_settings"."""
-    options: dict[str, Any] = {}
-    for key, value in sorted(vars(decision).items()):
-        if key.startswith("_"):
-            continue
-        if value is None or isinstance(value, bool | int | float | str):
-            options[key] = value
-        elif isinstance(value, np.generic):
-            options[key] = value.item()
-        elif isinstance(value, np.ndarray | list | tuple):
-            arr = np.asarray(value)
-            if arr.dtype.kind in "biuf":
-                options[key] = arr.tolist()
-    return options
+    """A decision rule's public settings for a run record (`uavobs._plain.plain`, one level:
+    numbers, strings, numeric arrays such as PseudoWeights' ``weights``; an object setting by
+    its class name). The record names the rule's class under "decision" and these under
+    "decision_settings"."""
+    from uavobs._plain import plain
+
+    described = plain(decision, depth=1)
+    if not isinstance(described, dict):
+        return {}
+    return {k: v for k, v in described.items() if k != "<class>"}
 
 
 def _pick(decision, F: np.ndarray) -> int:
@@ -238,13 +232,23 @@ def _direct_evaluate(problem: StepProblem):
     return evaluate
 
 
+def _own_termination(algorithm):
+    """The termination an Algorithm instance was built with, or None; pymoo's defaults (NSGA2
+    and GA set a convergence test with a safety cap) count as none, so the planner's Tp holds."""
+    from pymoo.termination.default import DefaultTermination
+
+    t = getattr(algorithm, "termination", None)
+    return None if t is None or isinstance(t, DefaultTermination) else t
+
+
 class ParetoPlanner:
     """Run a registry algorithm on each step problem and pick by ``decision``.
 
     ``algorithm`` is a registry name (ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd) or any
     pymoo ``Algorithm`` instance (e.g. ``SMSEMOA(pop_size=40)``), which is deep-copied for
-    each step and keeps its own population size and options (then ``pop_size`` and
-    ``algorithm_kwargs`` must be left out); ``objective`` a StepProblem objective (mmd,
+    each step and keeps its own population size, options and termination if it has one
+    (then ``pop_size``, ``algorithm_kwargs`` and ``n_iter`` must be left out; its callback
+    object is shared by the copies); ``objective`` a StepProblem objective (mmd,
     separation, fisher) or a model name (moo1, moo2, moo3). Population and iterations come
     from the scenario (N, Tp) unless given, and so does NCMOWOA's spiral constant q
     (``scenario.spiral_q``) unless ``algorithm_kwargs`` sets ``spiral_q`` (`options`).
@@ -287,6 +291,11 @@ class ParetoPlanner:
                 raise ValueError(
                     f"algorithm: the {type(algorithm).__name__} instance is already set up for "
                     "a problem; pass a fresh one (each step solves a copy of it)"
+                )
+            if n_iter is not None and _own_termination(algorithm) is not None:
+                raise ValueError(
+                    f"n_iter: the {type(algorithm).__name__} instance has its own termination; "
+                    "leave n_iter out (or build the instance without one)"
                 )
             self._template = algorithm
         elif not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
@@ -338,9 +347,13 @@ class ParetoPlanner:
             "algorithm_kwargs": dict(self.algorithm_kwargs),
         }
         if self._template is not None:
-            # an Algorithm instance: its class and the population it carries
+            from uavobs._plain import plain
+
+            # an Algorithm instance: its class, population and public settings (its
+            # termination, if it has one, among them)
             d["algorithm_class"] = f"{type(self._template).__module__}.{self.algorithm}"
             d["pop_size"] = getattr(self._template, "pop_size", None)
+            d["algorithm_settings"] = plain(self._template, depth=2)
         d["engine"] = self.engine
         d["mmd_method"] = self.mmd_method or "series"
         return d
@@ -367,13 +380,19 @@ class ParetoPlanner:
         from uavobs.algorithms.registry import default_termination, get_algorithm
 
         n_iter = scenario.n_iter if self.n_iter is None else self.n_iter
+        termination = default_termination(n_iter)
         if self._template is not None:
-            algo = copy.deepcopy(self._template)
+            # each step solves a copy; the user's callback object is shared, not copied, so
+            # it sees every step's generations
+            callback = self._template.callback
+            algo = copy.deepcopy(self._template, memo={id(callback): callback})
+            if _own_termination(algo) is not None:
+                termination = algo.termination  # the instance's own (n_iter was refused)
         else:
             pop = scenario.pop_size if self.pop_size is None else self.pop_size
             algo = get_algorithm(self.algorithm, pop_size=pop, **self.options(scenario))
         # setup + run instead of minimize(): minimize deep-copies the algorithm every call
-        algo.setup(problem, termination=default_termination(n_iter), seed=int(seed), verbose=False)
+        algo.setup(problem, termination=termination, seed=int(seed), verbose=False)
         while algo.has_next():
             algo.next()
         return algo

@@ -26,7 +26,7 @@ from uavobs._io import atomic_write_files
 from uavobs.dynamics import step as move
 from uavobs.estimation import BiasEKF, BiasUKF, nees
 from uavobs.metrics import itae
-from uavobs.planners import Plan, Planner, StepState
+from uavobs.planners import Planner, StepState
 from uavobs.scenario import Scenario
 from uavobs.sensing import measure_bearing, wrap
 
@@ -87,13 +87,21 @@ INITIAL_ESTIMATES = ("scenario", "random")
 start), or one drawn per seed from N(truth, P0), the set-up of a NEES Monte Carlo test."""
 
 
+_PLAN_FIELDS = ("control", "objectives", "j_hat", "front_size", "feasible")
+"""What the loop reads of a plan; ``n_evals`` (0) and ``info`` ({}) may be left out."""
+
+
 def _checked_control(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.ndarray:
     """``plan.control`` as a (2,) float array, or ValueError naming the planner and step:
     a control must be finite and inside the scenario's bounds (the speed limits and the
     turn-rate limit of eq. 3), which the closed loop does not clip."""
     who = f"planner {type(planner).__name__} at step {k}"
-    if not isinstance(plan, Plan):
-        raise TypeError(f"{who}: plan() must return a uavobs.planners.Plan, got {plan!r}")
+    missing = [f for f in _PLAN_FIELDS if not hasattr(plan, f)]
+    if missing:
+        raise TypeError(
+            f"{who}: plan() must return a uavobs.planners.Plan (or an object with its "
+            f"fields); missing {', '.join(missing)} in {plan!r}"
+        )
     try:
         u = np.asarray(plan.control, dtype=float)
     except (TypeError, ValueError):
@@ -434,9 +442,10 @@ def simulate(
         est[k + 1], cov[k + 1] = ekf.x, ekf.P
         ctrl[k], meas[k], innov[k], nis_[k] = u, z, y, y * y / S
         f1[k], f2[k], jh[k] = plan.objectives[0], plan.objectives[1], plan.j_hat
-        fsize[k], nev[k], feas[k] = plan.front_size, plan.n_evals, plan.feasible
-        fails[k] = int(plan.info.get("solver_failures", 0))
-        fallbacks[k] = plan.info.get("fallback") is not None
+        info = getattr(plan, "info", None) or {}
+        fsize[k], nev[k], feas[k] = plan.front_size, getattr(plan, "n_evals", 0), plan.feasible
+        fails[k] = int(info.get("solver_failures", 0))
+        fallbacks[k] = info.get("fallback") is not None
         if progress is not None:
             progress(k + 1, K)
     err = est - x_true

@@ -23,7 +23,7 @@ __all__ = [
 def iterations_from_termination(
     termination: Any,
     pop_size: int,
-    progress: tuple[int, int, int, int] | None = None,
+    progress: tuple[int, int, int, int, bool] | None = None,
 ) -> int | None:
     """Number of iterations Tp after the initial population a termination implies, or None.
 
@@ -34,13 +34,14 @@ def iterations_from_termination(
     default termination (a convergence test with a safety cap) gives None on purpose: an
     algorithm whose schedule depends on Tp then asks for it instead of assuming the cap.
 
-    ``progress = (iterations_done, n_eval_done, next_batch, later_batch)``, known once the
-    initial population is evaluated, makes ``("n_eval", E)`` exact where batches are uneven
-    (an initial sampling of another size than ``pop_size``, pre-evaluated individuals that
-    pymoo does not count): the iterations done, plus one for the next batch of
-    ``next_batch`` evaluations, plus ``ceil(rest / later_batch)`` for what is left after it;
-    just the iterations done when the budget is spent. With even batches of ``pop_size``
-    it equals the rule above.
+    ``progress = (iterations_done, n_eval_done, next_batch, later_batch, doubling)``, known
+    once the initial population is evaluated, makes ``("n_eval", E)`` exact where batches are
+    uneven (an initial sampling of another size than ``pop_size``): the iterations done,
+    plus as many more as the batches take to spend the rest of the budget, the next one of
+    ``next_batch`` evaluations and each later one of ``later_batch``, or, with ``doubling``
+    (a population that grows to ``later_batch`` by keeping parents and offspring), twice
+    the one before it up to ``later_batch``; just the iterations done when the budget is
+    spent. With even batches of ``pop_size`` it equals the rule above.
     """
     if isinstance(termination, MaximumGenerationTermination):
         g = termination.n_max_gen
@@ -53,11 +54,16 @@ def iterations_from_termination(
             return None
         if progress is None:
             return max(int(math.ceil(e / pop_size)) - 1, 0)
-        done, n_eval, batch, later = progress
+        done, n_eval, batch, later, doubling = progress
         rest = e - n_eval
         if rest <= 0:
             return done
-        return done + 1 + max(int(math.ceil((rest - batch) / later)), 0)
+        done, rest = done + 1, rest - batch
+        batch = min(later, 2 * max(batch, 1)) if doubling else later
+        while rest > 0 and batch < later:  # a growing population: at most log2(later) more
+            done, rest = done + 1, rest - batch
+            batch = min(later, 2 * batch)
+        return done + max(int(math.ceil(rest / later)), 0)
     if isinstance(termination, TerminateIfAny | TerminateIfAll):
         members = termination.criteria
     elif isinstance(termination, TerminationCollection):
@@ -78,7 +84,7 @@ def resolve_iterations(
     termination: Any,
     pop_size: int,
     missing: str,
-    progress: tuple[int, int, int, int] | None = None,
+    progress: tuple[int, int, int, int, bool] | None = None,
 ) -> int:
     """Tp from an explicit ``n_iter``, else the termination; ``ValueError(missing)`` if neither.
 
@@ -99,6 +105,7 @@ def current_horizon(
     missing: Callable[[], str],
     next_batch: int | None = None,
     later_batch: int | None = None,
+    doubling: bool = False,
 ) -> int:
     """Tp of ``algorithm``, kept in ``algorithm.max_iter`` and resolved again (`resolve_iterations`)
     whenever ``algorithm.termination`` is another object than the one it was resolved for.
@@ -112,22 +119,27 @@ def current_horizon(
 
     Called at setup without ``next_batch``, it checks that there is a Tp and assumes even
     batches of ``pop_size``. Called from an infill with ``next_batch`` (the number of
-    evaluations that infill asks for) and ``later_batch`` (those of each later one, default
-    ``pop_size``), it resolves Tp once more from what the evaluator has counted
+    evaluations that infill asks for), ``later_batch`` (those of each later one, default
+    ``pop_size``) and ``doubling`` (the population grows to ``later_batch`` by doubling),
+    it resolves Tp once more from what the algorithm's evaluator has counted
     (`iterations_from_termination`'s ``progress``), so an evaluation budget is exact after
-    an initial population of another size; with even batches the answer is the same.
+    an initial population of another size; with even batches the answer is the same. While
+    that evaluator has counted nothing (ask-and-tell with the caller's own ``Evaluator``,
+    whose count no pymoo termination sees either, or an initial population that came
+    evaluated) it keeps the even-batch rule.
     """
     stale = algorithm.termination is not getattr(algorithm, "_horizon_termination", None)
     exact = next_batch is not None and not getattr(algorithm, "_horizon_exact", False)
     if algorithm.max_iter is None or stale or exact:
         progress = None
-        if next_batch is not None:
+        if next_batch is not None and algorithm.evaluator.n_eval > 0:
             later = algorithm.pop_size if later_batch is None else later_batch
             progress = (
                 algorithm.n_iter - 2,
                 algorithm.evaluator.n_eval,
                 int(next_batch),
                 int(later),
+                bool(doubling),
             )
         algorithm.max_iter = resolve_iterations(
             explicit, algorithm.termination, algorithm.pop_size, missing(), progress

@@ -307,6 +307,7 @@ class MOEDO(Algorithm):
             ),
             next_batch,
             next_batch if self.variant == "matlab" else None,
+            doubling=self.variant == "paper",  # winners and offspring up to pop_size
         )
 
     def _infill(self) -> Population:

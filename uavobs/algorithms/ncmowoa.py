@@ -566,6 +566,7 @@ class NCMOWOA(Algorithm):
                 "or NCMOWOA(n_iter=Tp)."
             ),
             next_batch,
+            doubling=True,  # NCESS keeps parents and offspring up to N
         )
 
     def _initialize_infill(self) -> Population:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import inspect
+import numbers
 from collections.abc import Callable
 from typing import Any
 
@@ -182,6 +183,6 @@ def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
 
 def default_termination(n_iter: int = DEFAULT_N_ITER) -> tuple[str, int]:
     """pymoo termination for Tp iterations after the initial population: ("n_gen", Tp + 1)."""
-    if not (isinstance(n_iter, int) and n_iter >= 1):
+    if isinstance(n_iter, bool) or not isinstance(n_iter, numbers.Integral) or n_iter < 1:
         raise ValueError(f"n_iter: must be an integer >= 1, got {n_iter!r}")
-    return ("n_gen", n_iter + 1)
+    return ("n_gen", int(n_iter) + 1)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from pymoo.core.problem import Problem
 
-from uavobs._checks import check_real
 from uavobs.barrier import barrier_constraint
 from uavobs.dynamics import nominal_position
 from uavobs.estimation import is_spd, measurement_jacobian
@@ -124,7 +123,13 @@ class StepProblem(Problem):
         if target_estimate.shape[0] == 3:
             bias_estimate = float(target_estimate[2])
             target_estimate = target_estimate[:2]
-        heading = check_real("heading", heading)
+        try:
+            heading_arr = np.asarray(heading, dtype=float)
+        except (TypeError, ValueError):
+            heading_arr = np.full(1, np.nan)
+        if heading_arr.ndim != 0 or not np.isfinite(heading_arr):
+            raise ValueError(f"heading: must be one finite number [rad], got {heading!r}")
+        heading = float(heading_arr)
         if objective == "fisher":
             if covariance is None:
                 raise ValueError("covariance: required (3x3) for objective='fisher'")

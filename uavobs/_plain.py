@@ -1,0 +1,68 @@
+"""A JSON-able, process-independent description of a settings object (an Algorithm instance,
+a decision rule, a termination): for run records and sweep fingerprints."""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["plain"]
+
+_ARRAY_INLINE = 10_000  # larger numeric arrays are described by their SHA-256
+
+
+def plain(obj: Any, depth: int = 4, _seen: frozenset[int] = frozenset()) -> Any:
+    """``obj`` as plain JSON values that do not depend on the process.
+
+    Numbers, strings and None stay (a non-finite float as its repr); numpy scalars become
+    Python numbers; numeric arrays lists (or, above 10,000 entries, their dtype, shape and
+    SHA-256); lists, tuples and dicts are walked; functions and classes are named; any other
+    object becomes ``{"<class>": module.qualname, attribute: ...}`` over its public
+    attributes (``__dict__`` or ``__slots__``), ``depth`` levels deep and without cycles, so
+    two instances with the same settings describe alike and no memory address enters.
+    """
+    if obj is None or isinstance(obj, bool | int | str):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else repr(obj)
+    if isinstance(obj, np.generic):
+        return plain(obj.item(), depth, _seen)
+    if isinstance(obj, np.ndarray):
+        if obj.dtype.kind not in "biuf":
+            return f"<array {obj.dtype} {list(obj.shape)}>"
+        if obj.size <= _ARRAY_INLINE:
+            return plain(obj.tolist(), depth + 2, _seen)
+        digest = hashlib.sha256(np.ascontiguousarray(obj).tobytes()).hexdigest()
+        return f"<array {obj.dtype} {list(obj.shape)} sha256 {digest}>"
+    if isinstance(obj, list | tuple):
+        return [plain(v, depth, _seen) for v in obj]
+    if isinstance(obj, dict):
+        return {
+            str(k): plain(v, depth, _seen)
+            for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))
+        }
+    if isinstance(obj, set | frozenset):
+        return sorted(str(plain(v, depth, _seen)) for v in obj)
+    if inspect.isroutine(obj) or inspect.isclass(obj):
+        return f"<{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}>"
+    name = f"{type(obj).__module__}.{type(obj).__qualname__}"
+    if depth <= 0 or id(obj) in _seen:
+        return f"<{name}>"
+    if hasattr(obj, "__dict__"):
+        attrs = dict(vars(obj))
+    else:
+        slots = []
+        for cls in type(obj).__mro__:
+            names = getattr(cls, "__slots__", ())
+            slots += [names] if isinstance(names, str) else list(names)
+        attrs = {s: getattr(obj, s) for s in slots if hasattr(obj, s)}
+    seen = _seen | {id(obj)}
+    out: dict[str, Any] = {"<class>": name}
+    for key, value in sorted(attrs.items()):
+        if not key.startswith("_"):
+            out[key] = plain(value, depth - 1, seen)
+    return out
