@@ -325,3 +325,27 @@ def test_registry_nsga3_directions_fit_the_population_and_are_cached(capsys):
     np.testing.assert_array_equal(first, again)
     again[0, 0] = -1.0  # a copy: the cache is not changed through it
     assert reference_directions(3, 12)[0, 0] != -1.0
+
+
+class _Unbounded(Problem):
+    """Two objectives, no bounds on the variables."""
+
+    def __init__(self, **bounds):
+        super().__init__(n_var=2, n_obj=2, **bounds)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = np.column_stack([X[:, 0] ** 2, (X[:, 0] - 1) ** 2 + X[:, 1] ** 2])
+
+
+@pytest.mark.parametrize("bounds", [{}, {"xl": -1.0, "xu": np.inf}])
+def test_woa_and_edo_need_no_bounds_mopso_says_it_does(bounds):
+    sampling = np.random.default_rng(0).random((10, 2))
+    for cls in (NCMOWOA, MOEDO):
+        res = minimize(
+            _Unbounded(**bounds), cls(pop_size=10, sampling=sampling), ("n_gen", 5), seed=1
+        )
+        assert res.X is not None and np.all(np.isfinite(res.F))
+        if bounds:
+            assert np.all(res.X[:, 0] >= -1.0)
+    with pytest.raises(ValueError, match="MOPSO needs finite lower and upper bounds"):
+        minimize(_Unbounded(**bounds), MOPSO(pop_size=10, sampling=sampling), ("n_gen", 5), seed=1)

@@ -142,7 +142,8 @@ def edo_step(
     xl: np.ndarray,
     xu: np.ndarray,
 ) -> np.ndarray:
-    """One EDO generation: the new solutions ``V`` of every slot, clipped to ``[xl, xu]``.
+    """One EDO generation: the new solutions ``V`` of every slot, clipped to ``[xl, xu]``
+    (infinite where there is no bound).
 
     ``winners`` are ordered best first (the guide is the mean of the first three, or of all
     if fewer), ``alpha < 0.5`` selects exploitation, ``partners`` ``(n, 2)`` are the indices
@@ -265,12 +266,14 @@ class MOEDO(Algorithm):
         self.edo_archive: Population | None = None
 
     def _setup(self, problem: Problem, **kwargs) -> None:
-        if problem.xl is None or problem.xu is None or not problem.has_bounds():
-            raise ValueError("MOEDO needs a problem with finite lower and upper bounds (xl, xu)")
         self.max_iter = None
         self._horizon()
-        self.xl = np.asarray(problem.xl, dtype=float)
-        self.xu = np.asarray(problem.xu, dtype=float)
+        # the moves use the bounds only to clip (as NCMOWOA's): a missing bound clips nothing
+        # on its side; the default sampling needs both (a sampling array does not)
+        xl, xu = problem.bounds()
+        n = problem.n_var
+        self.xl = np.full(n, -np.inf) if xl is None else np.asarray(xl, dtype=float)
+        self.xu = np.full(n, np.inf) if xu is None else np.asarray(xu, dtype=float)
 
     def _initialize_infill(self) -> Population:
         return self.initialization.do(
