@@ -201,9 +201,11 @@ def test_sweep_specs_are_checked_before_any_run(paper):
     scenarios = {"paper": paper}
     with pytest.raises(ValueError, match="planner 'p': planner spec: 'nn' not an option"):
         cells_for(scenarios, {"p": {"kind": "grid", "nn": 3}}, [0])
-    with pytest.raises(ValueError, match="planner 'p': filter must be one of ekf, ukf"):
+    with pytest.raises(
+        ValueError, match="planner 'p': filter: must be one of 'ekf', 'ukf', got 'kf'"
+    ):
         cells_for(scenarios, {"p": {"kind": "grid", "filter": "kf"}}, [0])
-    with pytest.raises(ValueError, match="planner 'p': initial_estimate must be one of"):
+    with pytest.raises(ValueError, match="planner 'p': initial_estimate: must be one of"):
         cells_for(scenarios, {"p": {"kind": "grid", "initial_estimate": "x"}}, [0])
 
 

@@ -125,24 +125,14 @@ def cells_for(
 
     Each planner spec is checked here (`make_planner` and the `RUN_OPTIONS` values), so a
     misspelt key fails before any run, not in a worker."""
-    from uavobs.simulation import FILTERS, INITIAL_ESTIMATES
+    from uavobs.simulation import check_run_options
 
     for name, spec in planners.items():
         try:
             make_planner(spec)
+            check_run_options(**_split_spec(spec)[1])
         except (TypeError, ValueError) as exc:
             raise ValueError(f"planner {name!r}: {exc}") from None
-        run_options = _split_spec(spec)[1]
-        if run_options.get("filter", "ekf") not in FILTERS:
-            raise ValueError(
-                f"planner {name!r}: filter must be one of {', '.join(FILTERS)}, "
-                f"got {run_options['filter']!r}"
-            )
-        if run_options.get("initial_estimate", "scenario") not in INITIAL_ESTIMATES:
-            raise ValueError(
-                f"planner {name!r}: initial_estimate must be one of "
-                f"{', '.join(INITIAL_ESTIMATES)}, got {run_options['initial_estimate']!r}"
-            )
     seeds = [int(s) for s in seeds]
     return [
         Cell(sn, sc, pn, tuple(sorted(dict(spec).items())), seed, steps)

@@ -87,14 +87,27 @@ INITIAL_ESTIMATES = ("scenario", "random")
 start), or one drawn per seed from N(truth, P0), the set-up of a NEES Monte Carlo test."""
 
 
+def check_run_options(**options: Any) -> None:
+    """ValueError naming the option unless ``filter`` is one of `FILTERS` and
+    ``initial_estimate`` one of `INITIAL_ESTIMATES` (those given; the check ``simulate``
+    and sweep specs share)."""
+    allowed = {"filter": tuple(FILTERS), "initial_estimate": INITIAL_ESTIMATES}
+    for name, value in options.items():
+        if value not in allowed[name]:
+            raise ValueError(
+                f"{name}: must be one of {', '.join(map(repr, allowed[name]))}, got {value!r}"
+            )
+
+
 _PLAN_FIELDS = ("control", "objectives", "j_hat", "front_size", "feasible")
 """What the loop reads of a plan; ``n_evals`` (0) and ``info`` ({}) may be left out."""
 
 
-def _checked_control(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.ndarray:
-    """``plan.control`` as a (2,) float array, or ValueError naming the planner and step:
-    a control must be finite and inside the scenario's bounds (the speed limits and the
-    turn-rate limit of eq. 3), which the closed loop does not clip."""
+def _checked_plan(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.ndarray:
+    """``plan.control`` as a (2,) float array once the plan is checked, or an error naming
+    the planner and step: the plan has the `_PLAN_FIELDS`, its control is finite and inside
+    the scenario's bounds (the speed limits and the turn-rate limit of eq. 3; the closed
+    loop does not clip), its objectives are 2 numbers and its J-hat one."""
     who = f"planner {type(planner).__name__} at step {k}"
     missing = [f for f in _PLAN_FIELDS if not hasattr(plan, f)]
     if missing:
@@ -373,13 +386,7 @@ def simulate(
         raise TypeError("planner: expected an object with plan(state) and describe()")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
-    if filter not in FILTERS:
-        raise ValueError(f"filter: must be one of {', '.join(map(repr, FILTERS))}, got {filter!r}")
-    if initial_estimate not in INITIAL_ESTIMATES:
-        raise ValueError(
-            f"initial_estimate: must be one of {', '.join(map(repr, INITIAL_ESTIMATES))}, "
-            f"got {initial_estimate!r}"
-        )
+    check_run_options(filter=filter, initial_estimate=initial_estimate)
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected a callable progress(done, total), got {progress!r}")
     K = scenario.n_steps if steps is None else steps
@@ -433,7 +440,7 @@ def simulate(
         t0 = time.perf_counter()
         plan = planner.plan(state)
         times[k] = time.perf_counter() - t0
-        u = _checked_control(plan, scenario, k, planner)
+        u = _checked_plan(plan, scenario, k, planner)
         pos[k + 1], head[k + 1] = move(pos[k], head[k], u, scenario.dt, pstd, rng_proc)
         z = measure_bearing(
             pos[k + 1], scenario.target, scenario.bias, scenario.bearing_noise_std, rng_meas
