@@ -10,8 +10,8 @@ for 1,000 full 300-step runs on 2 cores; the EKF, sensor and noise are those of 
         [--initial paper|random] [--filter ekf|iekf|ukf]
 
 Two diagnostics of the NEES result (defaults: the paper's setting): ``--initial random``
-draws each run's initial estimate from N(truth, P0) (its own random stream, seeded by the
-run's seed), as the textbook NEES test assumes, instead of the paper's fixed start whose
+draws each run's initial estimate from N(truth, P0) (``simulate(initial_estimate="random")``,
+the seed's own stream), as the textbook NEES test assumes, instead of the paper's fixed start whose
 error alone has NEES 4.32; ``--filter iekf`` replaces the EKF's update by an iterated EKF
 (Gauss-Newton on the update's MAP cost, Bar-Shalom, Li & Kirubarajan 2001, sec. 10.5.2; at
 most 10 iterations, NIS from the prior linearisation; defined here only for the test) and
@@ -69,13 +69,15 @@ FILTERS = ("ekf", "iekf", "ukf")
 
 def one(seed: int, n: int, initial: str = "paper", filt: str = "ekf"):
     sc = Scenario.paper()
-    if initial == "random":
-        rng = np.random.default_rng([seed, 0x1A17])
-        x0 = np.array([*sc.target, sc.bias]) + np.sqrt(sc.estimate_cov_start) * rng.normal(size=3)
-        sc = sc.replace(estimate_start=tuple(float(v) for v in x0))
     # the diagnostic iterated EKF is registered for this process only
     simulation.FILTERS.setdefault("iekf", IteratedBiasEKF)
-    run = simulation.simulate(sc, GridPlanner(objective="mmd", n=n), seed=seed, filter=filt)
+    run = simulation.simulate(
+        sc,
+        GridPlanner(objective="mmd", n=n),
+        seed=seed,
+        filter=filt,
+        initial_estimate="scenario" if initial == "paper" else "random",
+    )
     a = run.arrays
     finite = all(
         np.all(np.isfinite(a[k]))
