@@ -298,8 +298,9 @@ class MOEDO(Algorithm):
 
     def _horizon(self, next_batch: int | None = None) -> int:
         """Tp from ``n_iter`` or the current termination (`current_horizon`). The paper's
-        variant keeps ``pop_size`` winners after its first iteration; the MATLAB code's
-        population keeps its initial size, so each of its iterations is ``next_batch``."""
+        variant keeps winners and offspring up to ``pop_size``, so a smaller start doubles
+        until it gets there; the MATLAB code's population keeps its initial size, so each of
+        its iterations is ``next_batch``."""
         return current_horizon(
             self,
             self.max_iter_setting,
