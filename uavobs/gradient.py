@@ -48,7 +48,7 @@ from uavobs.planners import (
     _decision,
     _finish,
     control_grid,
-    decision_settings,
+    decision_record,
     feasible_front,
     resolve_objective,
 )
@@ -521,8 +521,7 @@ class GradientPlanner:
             "n_epsilon": self.n_epsilon,
             "max_gap": self.max_gap,
             "n_refine": self.n_refine,
-            "decision": type(self.decision).__name__,
-            "decision_settings": decision_settings(self.decision),
+            **decision_record(self.decision),
             "max_iter": self.max_iter,
             "tol": self.tol,
             "fallback_grid": self.fallback_grid,

@@ -33,7 +33,7 @@ __all__ = [
     "MODEL_OBJECTIVE",
     "control_grid",
     "feasible_front",
-    "decision_settings",
+    "decision_record",
 ]
 
 
@@ -118,17 +118,19 @@ def _decision(decision):
     return decision
 
 
-def decision_settings(decision) -> dict[str, Any]:
-    """A decision rule's public settings for a run record (`uavobs._plain.plain`, one level:
-    numbers, strings, numeric arrays such as PseudoWeights' ``weights``; an object setting by
-    its class name). The record names the rule's class under "decision" and these under
-    "decision_settings"."""
+def decision_record(decision) -> dict[str, Any]:
+    """The decision rule for a run record: its class under "decision" and its public settings
+    under "decision_settings" (`uavobs._plain.plain`, one level: numbers, strings, numeric
+    arrays such as PseudoWeights' ``weights``; an object setting by its class name)."""
     from uavobs._plain import plain
 
     described = plain(decision, depth=1)
-    if not isinstance(described, dict):
-        return {}
-    return {k: v for k, v in described.items() if k != "<class>"}
+    settings = (
+        {k: v for k, v in described.items() if k != "<class>"}
+        if isinstance(described, dict)
+        else {}
+    )
+    return {"decision": type(decision).__name__, "decision_settings": settings}
 
 
 def _pick(decision, F: np.ndarray) -> int:
@@ -340,8 +342,7 @@ class ParetoPlanner:
             "planner": "pareto",
             "algorithm": self.algorithm,
             "objective": self.objective,
-            "decision": type(self.decision).__name__,
-            "decision_settings": decision_settings(self.decision),
+            **decision_record(self.decision),
             "pop_size": self.pop_size,
             "n_iter": self.n_iter,
             "algorithm_kwargs": dict(self.algorithm_kwargs),
@@ -485,8 +486,7 @@ class GridPlanner:
             "planner": "grid",
             "objective": self.objective,
             "n": self.n,
-            "decision": type(self.decision).__name__,
-            "decision_settings": decision_settings(self.decision),
+            **decision_record(self.decision),
         }
 
     def plan(self, state: StepState) -> Plan:
