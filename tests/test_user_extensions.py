@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from uavobs.estimation import BiasEKF
-from uavobs.experiments import cells_for, load_results, run_sweep
+from uavobs.experiments import cells_for, load_results, make_planner, run_sweep
 from uavobs.planners import GridPlanner, ParetoPlanner, Plan
 from uavobs.problems import StepProblem
 from uavobs.scenario import Scenario
@@ -313,3 +313,71 @@ def test_cli_main_leaves_a_drawing_callers_backend(monkeypatch):
     before = matplotlib.get_backend()
     assert cli.main(["simulate", "--filter", "bogus"]) == 2
     assert matplotlib.get_backend() == before
+
+
+class KeywordPlanner(FixedPlanner):
+    """A user's planner whose constructor takes keywords only through ``**options``."""
+
+    def __init__(self, **options):
+        super().__init__(options.get("control", [15.0, 0.0]))
+        self.options = options
+
+    def describe(self):
+        return {"planner": "keyword", **self.options}
+
+
+def test_sweeps_run_a_users_planner_class(paper, tmp_path):
+    specs = {
+        "fixed_cls": {"kind": FixedPlanner, "control": [20.0, 0.1]},
+        "fixed_path": {"kind": "test_user_extensions:FixedPlanner", "control": [25.0, -0.1]},
+        "kw": {"kind": KeywordPlanner, "control": [30.0, 0.0], "note": "anything"},
+    }
+    cells = cells_for({"paper": paper}, specs, [0, 1], steps=3)
+    run_sweep(cells, tmp_path, jobs=2)  # the class travels to the workers
+    runs = load_results(cells, tmp_path)
+    want = {"fixed_cls": [20.0, 0.1], "fixed_path": [25.0, -0.1], "kw": [30.0, 0.0]}
+    for cell in cells:
+        run = runs[cell.key]
+        np.testing.assert_array_equal(run.controls, [want[cell.planner_name]] * 3)
+        direct = simulate(paper, make_planner(dict(cell.planner)), seed=cell.seed, steps=3)
+        np.testing.assert_array_equal(run.positions, direct.positions)
+        np.testing.assert_array_equal(run.estimates, direct.estimates)
+    assert runs[cells[-1].key].planner == {
+        "planner": "keyword",
+        "control": [30.0, 0.0],
+        "note": "anything",
+    }
+    # the class enters the fingerprint by its qualified name: another class, another cell
+    other = cells_for(
+        {"paper": paper},
+        {"fixed_cls": {"kind": KeywordPlanner, "control": [20.0, 0.1]}},
+        [0],
+        steps=3,
+    )
+    assert other[0].key == cells[0].key and other[0].fingerprint != cells[0].fingerprint
+    with pytest.raises(ValueError, match="computed for another scenario, planner"):
+        run_sweep(other, tmp_path)
+
+
+@pytest.mark.parametrize(
+    "kind, match",
+    [
+        ("no_such_module_xyz:Planner", r"planner kind: cannot import 'no_such_module_xyz:Planner'"),
+        ("test_user_extensions:NoSuchPlanner", "planner kind: cannot import"),
+        ("test_user_extensions:simulate_state", "is not a class"),
+        (Plan, r"Plan has no plan or describe method"),
+        ("grid planner", "must be pareto, grid, gradient, a planner class or 'module:Class'"),
+    ],
+)
+def test_sweep_planner_kinds_are_checked(paper, kind, match):
+    with pytest.raises(ValueError, match=match):
+        cells_for({"paper": paper}, {"mine": {"kind": kind}}, [0])
+
+
+def test_sweep_checks_a_users_planner_options(paper):
+    with pytest.raises(
+        ValueError,
+        match=r"planner 'mine': planner spec: 'colour' not an option "
+        r"of the FixedPlanner planner; options: control, ",
+    ):
+        cells_for({"paper": paper}, {"mine": {"kind": FixedPlanner, "colour": 1}}, [0])

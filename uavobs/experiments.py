@@ -39,33 +39,71 @@ def _split_spec(spec: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
     return spec, {k: spec.pop(k) for k in RUN_OPTIONS if k in spec}
 
 
+BUILT_IN_KINDS = {"pareto": "ParetoPlanner", "grid": "GridPlanner", "gradient": "GradientPlanner"}
+"""Spec ``kind`` names of the built-in planners (`uavobs.planners`)."""
+
+
+def _planner_class(kind: Any) -> type:
+    """The planner class a spec's ``kind`` names: a built-in name, a class, or "module:Class"."""
+    import importlib
+    import inspect
+
+    from uavobs import planners
+
+    if isinstance(kind, str) and kind in BUILT_IN_KINDS:
+        return getattr(planners, BUILT_IN_KINDS[kind])  # GradientPlanner (CasADi) only if asked
+    if inspect.isclass(kind):
+        cls = kind
+    elif isinstance(kind, str) and re.fullmatch(r"[\w.]+:[\w.]+", kind):
+        module, _, qualname = kind.partition(":")
+        try:
+            cls = importlib.import_module(module)
+            for part in qualname.split("."):
+                cls = getattr(cls, part)
+        except (ImportError, AttributeError) as exc:
+            raise ValueError(f"planner kind: cannot import {kind!r} ({exc})") from None
+        if not inspect.isclass(cls):
+            raise ValueError(f"planner kind: {kind!r} is not a class")
+    else:
+        raise ValueError(
+            "planner kind: must be pareto, grid, gradient, a planner class or "
+            f"'module:Class', got {kind!r}"
+        )
+    missing = [m for m in ("plan", "describe") if not callable(getattr(cls, m, None))]
+    if missing:
+        raise ValueError(
+            f"planner kind: {cls.__qualname__} has no {' or '.join(missing)} method "
+            "(a planner needs plan(state) -> Plan and describe() -> dict)"
+        )
+    return cls
+
+
 def make_planner(spec: Mapping[str, Any]):
     """Build a planner from a plain, picklable spec dict.
 
     ``{"kind": "pareto", "algorithm": "ncmowoa", "objective": "mmd", ...}``,
     ``{"kind": "grid", "objective": "mmd", "n": 101}`` or
-    ``{"kind": "gradient", "objective": "separation", ...}``; the other keys go to the
-    planner's constructor, except `RUN_OPTIONS` ("filter": "ukf", "initial_estimate":
-    "random"), which `run_cell` passes to ``simulate``. A key no constructor takes is a
-    ValueError naming it.
+    ``{"kind": "gradient", "objective": "separation", ...}``; or your own planner (any class
+    with ``plan(state) -> Plan`` and ``describe() -> dict``) as ``{"kind": MyPlanner, ...}``
+    or, importable in every worker, ``{"kind": "mypackage.planners:MyPlanner", ...}``. The
+    other keys go to the planner's constructor, except `RUN_OPTIONS` ("filter": "ukf",
+    "initial_estimate": "random"), which `run_cell` passes to ``simulate``. A key no
+    constructor takes is a ValueError naming it (a constructor with ``**kwargs`` takes any).
     """
     import inspect
 
-    from uavobs import planners
-
     spec = _split_spec(spec)[0]
     kind = spec.pop("kind", "pareto")
-    kinds = {"pareto": "ParetoPlanner", "grid": "GridPlanner", "gradient": "GradientPlanner"}
-    if kind not in kinds:
-        raise ValueError(f"planner kind: must be pareto, grid or gradient, got {kind!r}")
-    cls = getattr(planners, kinds[kind])  # GradientPlanner (CasADi) only when asked for
-    accepted = set(inspect.signature(cls).parameters)
-    unknown = sorted(set(spec) - accepted)
-    if unknown:
-        raise ValueError(
-            f"planner spec: {', '.join(map(repr, unknown))} not an option of the {kind} "
-            f"planner; options: {', '.join(sorted(accepted | {'kind', *RUN_OPTIONS}))}"
-        )
+    cls = _planner_class(kind)
+    params = inspect.signature(cls).parameters
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        unknown = sorted(set(spec) - set(params))
+        if unknown:
+            name = kind if isinstance(kind, str) else cls.__qualname__
+            raise ValueError(
+                f"planner spec: {', '.join(map(repr, unknown))} not an option of the {name} "
+                f"planner; options: {', '.join(sorted(set(params) | {'kind', *RUN_OPTIONS}))}"
+            )
     return cls(**spec)
 
 
