@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 from pymoo.core.problem import Problem
+from pymoo.operators.repair.rounding import RoundingRepair
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
@@ -349,3 +350,129 @@ def test_woa_and_edo_need_no_bounds_mopso_says_it_does(bounds):
             assert np.all(res.X[:, 0] >= -1.0)
     with pytest.raises(ValueError, match="MOPSO needs finite lower and upper bounds"):
         minimize(_Unbounded(**bounds), MOPSO(pop_size=10, sampling=sampling), ("n_gen", 5), seed=1)
+
+
+class IntegerProblem(Problem):
+    """Two integer variables in [0, 10] (pymoo's vtype): a repair must round them."""
+
+    def __init__(self) -> None:
+        super().__init__(n_var=2, n_obj=2, xl=0, xu=10, vtype=int)
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        out["F"] = np.column_stack([x[:, 0] ** 2 + x[:, 1], (x[:, 0] - 5) ** 2 + x[:, 1]])
+
+
+class CountingRounding(RoundingRepair):
+    """pymoo's RoundingRepair counting its calls and rows on the class (``minimize`` works on a
+    deep copy of the algorithm, and so of its repair)."""
+
+    calls = 0
+    rows = 0
+
+    def _do(self, problem, X, **kwargs):
+        type(self).calls += 1
+        type(self).rows += len(X)
+        return super()._do(problem, X, **kwargs)
+
+
+@pytest.mark.parametrize("name", ["ncmowoa", "mopso", "moedo", "nsga2"])
+def test_repair_is_applied_to_the_initial_population_and_every_infill(name):
+    from pymoo.operators.sampling.rnd import IntegerRandomSampling
+
+    CountingRounding.calls = CountingRounding.rows = 0
+    repair = CountingRounding()
+    algo = get_algorithm(name, pop_size=10, sampling=IntegerRandomSampling(), repair=repair)
+    res = minimize(IntegerProblem(), algo, ("n_gen", 6), seed=1, save_history=True)
+    for h in res.history:
+        X = h.pop.get("X")
+        np.testing.assert_array_equal(X, np.round(X))
+    assert np.all((res.X >= 0) & (res.X <= 10))
+    if name != "nsga2":  # pymoo's mating may repair more than once per generation
+        # the initial sampling (already integer, repaired all the same) and 5 infills
+        assert (CountingRounding.calls, CountingRounding.rows) == (6, 60)
+
+
+def test_without_repair_the_integer_problem_is_not_rounded():
+    # the check above has teeth: the moves themselves leave the integer grid
+    from pymoo.operators.sampling.rnd import IntegerRandomSampling
+
+    for cls in OURS:
+        res = minimize(
+            IntegerProblem(),
+            cls(pop_size=10, sampling=IntegerRandomSampling()),
+            ("n_gen", 6),
+            seed=1,
+        )
+        X = res.pop.get("X")
+        assert not np.array_equal(X, np.round(X)), cls.__name__
+
+
+@pytest.mark.parametrize("cls", [NCMOWOA, MOEDO])
+def test_eliminate_duplicates_takes_bools_and_pymoos_equivalents_only(cls):
+    from pymoo.core.duplicate import DefaultDuplicateElimination, NoDuplicateElimination
+
+    assert cls(eliminate_duplicates=NoDuplicateElimination()).eliminate_duplicates is False
+    assert cls(eliminate_duplicates=DefaultDuplicateElimination()).eliminate_duplicates is True
+    assert cls(eliminate_duplicates=np.bool_(True)).eliminate_duplicates is True
+    for bad, shown in [
+        ("false", "'false'"),
+        (1, "1"),
+        (
+            DefaultDuplicateElimination(epsilon=1e-3),
+            r"DefaultDuplicateElimination\(epsilon=0.001\)",
+        ),
+    ]:
+        with pytest.raises(
+            TypeError, match=rf"eliminate_duplicates: must be True or False .*got {shown}$"
+        ):
+            cls(eliminate_duplicates=bad)
+    # the registry lets the constructor judge pymoo's objects
+    from uavobs.algorithms import get_algorithm as get
+
+    name = cls.__name__.lower()
+    assert get(name, eliminate_duplicates=NoDuplicateElimination()).eliminate_duplicates is False
+
+
+def test_eliminate_duplicates_object_gives_the_same_run_as_the_bool():
+    from pymoo.core.duplicate import NoDuplicateElimination
+
+    p = get_problem("zdt1", n_var=5)
+    a = minimize(p, NCMOWOA(pop_size=20, eliminate_duplicates=False), ("n_gen", 30), seed=1)
+    b = minimize(
+        p,
+        NCMOWOA(pop_size=20, eliminate_duplicates=NoDuplicateElimination()),
+        ("n_gen", 30),
+        seed=1,
+    )
+    np.testing.assert_array_equal(a.pop.get("X"), b.pop.get("X"))
+
+
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda v: NCMOWOA(constrain_first_iteration=v), "constrain_first_iteration"),
+        (lambda v: NCMOWOA(leader_feasibility_first=v), "leader_feasibility_first"),
+        (
+            lambda v: ncmowoa_arrays(get_problem("zdt1"), 8, 1, constrain_first_iteration=v),
+            "constrain_first_iteration",
+        ),
+        (
+            lambda v: ncmowoa_arrays(get_problem("zdt1"), 8, 1, eliminate_duplicates=v),
+            "eliminate_duplicates",
+        ),
+    ],
+)
+def test_boolean_options_refuse_other_values(make, field):
+    for bad in ("no", 0, None):
+        with pytest.raises(TypeError, match=rf"^{field}: must be True or False"):
+            make(bad)
+
+
+def test_moedo_refuses_a_one_row_sampling_by_name():
+    p = get_problem("zdt1", n_var=4)
+    with pytest.raises(ValueError, match="sampling: MOEDO needs at least 2 initial solutions"):
+        minimize(p, MOEDO(pop_size=20, sampling=np.full((1, 4), 0.5)), ("n_gen", 5), seed=1)
+    # two rows are enough: the paper variant doubles up to pop_size
+    X0 = np.array([[0.5] * 4, [0.2] * 4])
+    res = minimize(p, MOEDO(pop_size=20, sampling=X0), ("n_gen", 6), seed=1)
+    assert len(res.pop) == 20

@@ -271,3 +271,8 @@ def test_local_optima_rate_counts_against_the_grid(short_run):
     assert res["rate"] == res["worse"] / 3
     # a solve is never better than the reference by more than the grid's resolution
     assert np.all(res["gaps"] >= -1e-2)
+
+
+def test_warm_start_must_be_a_bool():
+    with pytest.raises(TypeError, match="warm_start: must be True or False, got 'yes'"):
+        GradientPlanner(warm_start="yes")

@@ -7,7 +7,7 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["check_int", "check_real"]
+__all__ = ["check_bool", "check_int", "check_real", "check_eliminate_duplicates"]
 
 
 def check_int(name: str, value: Any, minimum: int, allow_none: bool = False) -> int | None:
@@ -46,3 +46,46 @@ def check_real(
     if not math.isfinite(v) or v < low or v > high or (low_open and v == low):
         raise ValueError(f"{name}: must be {allowed}, got {value!r}")
     return v
+
+
+def check_bool(name: str, value: Any) -> bool:
+    """Return ``value`` as a bool; only True/False (Python or numpy) pass, so a string such
+    as "false" or an object is refused rather than read by its truth value."""
+    import numpy as np
+
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name}: must be True or False, got {value!r}")
+    return bool(value)
+
+
+def check_eliminate_duplicates(value: Any) -> bool:
+    """``eliminate_duplicates`` of our algorithms, which drop exact copies of a decision vector:
+    True/False, or pymoo's objects that mean the same, ``NoDuplicateElimination()`` (False)
+    and ``DefaultDuplicateElimination()`` at its default epsilon 1e-16 (True). A tolerance
+    or a custom comparison is refused, not rounded to one of the two."""
+    from pymoo.core.duplicate import (
+        DefaultDuplicateElimination,
+        NoDuplicateElimination,
+        default_attr,
+    )
+
+    if type(value) is NoDuplicateElimination:
+        return False
+    if (
+        type(value) is DefaultDuplicateElimination
+        and value.epsilon == 1e-16
+        and value.func is default_attr
+    ):
+        return True
+    try:
+        return check_bool("eliminate_duplicates", value)
+    except TypeError:
+        got = repr(value)
+        if hasattr(value, "func"):  # a DuplicateElimination: its class and tolerance, no address
+            eps = getattr(value, "epsilon", None)
+            got = f"{type(value).__name__}({'' if eps is None else f'epsilon={eps!r}'})"
+        raise TypeError(
+            "eliminate_duplicates: must be True or False (or pymoo's NoDuplicateElimination() "
+            "or DefaultDuplicateElimination() at its default epsilon); this algorithm drops "
+            f"exact copies only, got {got}"
+        ) from None

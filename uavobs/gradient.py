@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
+from uavobs._checks import check_bool
 from uavobs.estimation import RHO2_MIN
 from uavobs.observability import J_CAP, SERIES_P_MAX, SERIES_TOL, series_radius
 from uavobs.planners import (
@@ -492,7 +493,7 @@ class GradientPlanner:
         self.starts = (
             int(starts) if isinstance(starts, int | np.integer) else tuple(float(s) for s in starts)
         )
-        self.warm_start = bool(warm_start)
+        self.warm_start = check_bool("warm_start", warm_start)
         self.weights = (float(w[0]), float(w[1]))
         self.n_epsilon = n_epsilon
         self.max_gap = float(max_gap)

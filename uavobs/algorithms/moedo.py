@@ -58,13 +58,14 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_int
+from uavobs._checks import check_eliminate_duplicates, check_int
 from uavobs.algorithms._termination import (
     current_horizon,
     default_termination_for,
@@ -231,7 +232,13 @@ class MOEDO(Algorithm):
         Not in the paper (default False): only one copy of each decision vector competes in
         the elitist selection (and in the ``"matlab"`` archive); copies fill only places
         that distinct solutions cannot. Clipping to the bounds makes copies; with 40
-        winners on ZDT1 they take over the population by the third generation.
+        winners on ZDT1 they take over the population by the third generation. pymoo's
+        ``NoDuplicateElimination()`` means False, ``DefaultDuplicateElimination()`` (default
+        epsilon) True; a tolerance or custom comparison is refused.
+    repair
+        A pymoo ``Repair`` applied to the unevaluated initial solutions and to every new
+        solution after the move and the clipping (as pymoo's genetic algorithms do); None
+        (default): no repair.
     """
 
     def __init__(
@@ -242,6 +249,7 @@ class MOEDO(Algorithm):
         sampling: Sampling | None = None,
         output=None,
         eliminate_duplicates: bool = False,
+        repair: Repair | None = None,
         **kwargs,
     ) -> None:
         check_int("pop_size", pop_size, 2)
@@ -254,11 +262,12 @@ class MOEDO(Algorithm):
         self.variant = variant
         # Algorithm.n_iter is pymoo's generation counter, so the user's Tp lives elsewhere
         self.max_iter_setting = None if n_iter is None else int(n_iter)
+        self.repair = repair
         self.initialization = Initialization(
-            sampling if sampling is not None else FloatRandomSampling()
+            sampling if sampling is not None else FloatRandomSampling(), repair=repair
         )
         self.survival = RankAndCrowding()
-        self.eliminate_duplicates = bool(eliminate_duplicates)
+        self.eliminate_duplicates = check_eliminate_duplicates(eliminate_duplicates)
         self.max_iter: int | None = None
         self.memoryless: np.ndarray | None = None
         self.is_winner: np.ndarray | None = None
@@ -276,9 +285,15 @@ class MOEDO(Algorithm):
         self.xu = np.full(n, np.inf) if xu is None else np.asarray(xu, dtype=float)
 
     def _initialize_infill(self) -> Population:
-        return self.initialization.do(
+        pop = self.initialization.do(
             self.problem, self.pop_size, algorithm=self, random_state=self.random_state
         )
+        if len(pop) < 2:
+            raise ValueError(
+                f"sampling: MOEDO needs at least 2 initial solutions (each exploration move "
+                f"takes two distinct partners), got {len(pop)}"
+            )
+        return pop
 
     def _initialize_advance(self, infills=None, **kwargs) -> None:
         if self.variant == "paper":
@@ -340,7 +355,10 @@ class MOEDO(Algorithm):
             self.xl,
             self.xu,
         )
-        return Population.new(X=V)
+        off = Population.new(X=V)
+        if self.repair is not None:
+            off = self.repair(self.problem, off, random_state=self.random_state)
+        return off
 
     def _advance(self, infills=None, **kwargs) -> None:
         if infills is None:

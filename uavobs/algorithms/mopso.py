@@ -17,6 +17,7 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.multi import MultiObjectiveOutput
@@ -392,6 +393,10 @@ class MOPSO(Algorithm):
             ``"clip"`` (clip, keep the velocity: not the published rule; ZDT1 IGD ≈ 0.008
             instead of 0.024, see :func:`enforce_bounds`).
         sampling: initial sampling (default uniform random in the bounds).
+        repair: a pymoo ``Repair`` applied to the unevaluated initial particles and to
+            every new position after the flight, the bound rule and the mutation, before
+            it is evaluated (the repaired position is the particle's; its velocity stays).
+            None (default): no repair.
         output: pymoo display output (default ``MultiObjectiveOutput``).
         **kwargs: passed to pymoo's ``Algorithm`` (termination, seed, save_history, ...).
     """
@@ -410,6 +415,7 @@ class MOPSO(Algorithm):
         bound_handling: str = "reverse",
         sampling: Sampling | None = None,
         output: Any = None,
+        repair: Repair | None = None,
         **kwargs: Any,
     ) -> None:
         check_int("pop_size", pop_size, 1)
@@ -443,8 +449,9 @@ class MOPSO(Algorithm):
         # pymoo's Algorithm.n_iter is the generation counter, so the horizon lives elsewhere
         self.n_iter_requested = None if n_iter is None else int(n_iter)
         self.max_iter: int | None = None
+        self.repair = repair
         self.initialization = Initialization(
-            sampling if sampling is not None else FloatRandomSampling()
+            sampling if sampling is not None else FloatRandomSampling(), repair=repair
         )
         self.repository: Population = Population.empty()
         self.pbest: Population | None = None
@@ -514,7 +521,10 @@ class MOPSO(Algorithm):
         t = self.n_iter - 2
         X = mopso_mutation(X, self.xl, self.xu, t, self._horizon(len(X)), self.mutation_rate, rng)
         self._pending_V = V
-        return Population.new(X=X, V=V)
+        off = Population.new(X=X, V=V)
+        if self.repair is not None:  # the repaired position is the particle's position
+            off = self.repair(self.problem, off, random_state=self.random_state)
+        return off
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         if infills is None:

@@ -30,6 +30,7 @@ from pymoo.core.individual import Individual
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.sampling.rnd import random as random_sample
@@ -44,7 +45,7 @@ from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
-from uavobs._checks import check_int, check_real
+from uavobs._checks import check_bool, check_eliminate_duplicates, check_int, check_real
 from uavobs.algorithms._termination import (
     current_horizon,
     default_termination_for,
@@ -463,6 +464,7 @@ class NCMOWOA(Algorithm):
         eliminate_duplicates: bool = False,
         sampling: Sampling = FloatRandomSampling(),  # noqa: B008 (pymoo's signature)
         output: Output = MultiObjectiveOutput(),  # noqa: B008 (deep-copied by setup)
+        repair: Repair | None = None,
         **kwargs: Any,
     ) -> None:
         """Configure NCMOWOA.
@@ -509,9 +511,15 @@ class NCMOWOA(Algorithm):
                 fewer than N are distinct (`ncess`), as pymoo's NSGA-II keeps its
                 population free of duplicates. Clipping to the bounds makes copies; on
                 problems whose optimum lies on a bound they can take over the population
-                and stop the search (a whale equal to the leader has D = 0).
+                and stop the search (a whale equal to the leader has D = 0). pymoo's
+                ``NoDuplicateElimination()`` means False, ``DefaultDuplicateElimination()``
+                (default epsilon) True; a tolerance or custom comparison is refused.
             sampling: initial population (SPEC: uniform in the bounds).
             output: pymoo display output.
+            repair: a pymoo ``Repair`` (e.g. ``RoundingRepair()`` for integer variables),
+                applied as pymoo's genetic algorithms apply it: to the unevaluated initial
+                solutions and to every new whale after the move and the clipping, before
+                it is evaluated. None (default): no repair.
             **kwargs: passed to ``pymoo.core.algorithm.Algorithm``.
         """
         check_int("n_iter", n_iter, 1, allow_none=True)
@@ -525,12 +533,17 @@ class NCMOWOA(Algorithm):
         # `n_iter` is pymoo's generation counter on Algorithm, so Tp lives under other names.
         self.n_iter_requested = None if n_iter is None else int(n_iter)
         self.max_iter: int | None = None
-        self.constrain_first_iteration = bool(constrain_first_iteration)
+        self.constrain_first_iteration = check_bool(
+            "constrain_first_iteration", constrain_first_iteration
+        )
         self.n_leaders = int(n_leaders)
-        self.leader_feasibility_first = bool(leader_feasibility_first)
+        self.leader_feasibility_first = check_bool(
+            "leader_feasibility_first", leader_feasibility_first
+        )
         self.infeasible_leader = infeasible_leader
-        self.eliminate_duplicates = bool(eliminate_duplicates)
-        self.initialization = Initialization(sampling)
+        self.eliminate_duplicates = check_eliminate_duplicates(eliminate_duplicates)
+        self.repair = repair
+        self.initialization = Initialization(sampling, repair=repair)
 
         # NCESS's rank-and-crowding step: pymoo's survival with its feasibility split switched
         # off (Survival.do then goes straight to RankAndCrowding._do). The split itself is
@@ -586,7 +599,10 @@ class NCMOWOA(Algorithm):
         xl, xu = self.problem.bounds()
         X_new = woa_step(X, leader, self.a, r1, r2, p, l, rand_idx, self.spiral_q, xl, xu)
         # one Individual per row, each owning a copy (a view would pin the whole array)
-        return Population([Individual(X=X_new[i].copy()) for i in range(n)])
+        off = Population([Individual(X=X_new[i].copy()) for i in range(n)])
+        if self.repair is not None:
+            off = self.repair(self.problem, off, random_state=self.random_state)
+        return off
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         if infills is None:
@@ -759,6 +775,9 @@ def ncmowoa_arrays(
     check_int("n_iter", n_iter, 0)
     _check_options(pop_size, n_leaders, infeasible_leader, spiral_q, crowding_func)
     pop_size, n_iter, n_leaders = int(pop_size), int(n_iter), int(n_leaders)
+    constrain_first_iteration = check_bool("constrain_first_iteration", constrain_first_iteration)
+    leader_feasibility_first = check_bool("leader_feasibility_first", leader_feasibility_first)
+    eliminate_duplicates = check_eliminate_duplicates(eliminate_duplicates)
     rs = np.random.default_rng(seed)
     nds = NonDominatedSorting()
     survival_crowding = crowding_function(crowding_func)

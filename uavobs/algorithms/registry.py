@@ -166,8 +166,10 @@ def _parameters(name: str) -> dict[str, tuple[Any, bool]]:
 
 def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
     """ValueError naming an option ``name``'s constructor does not take, or a non-boolean
-    value for a boolean option of our algorithms (pymoo's ``eliminate_duplicates`` may also
-    be an object)."""
+    value for a boolean option of our algorithms (``eliminate_duplicates`` may also be one of
+    pymoo's duplicate-elimination objects, which the constructors check)."""
+    from pymoo.core.duplicate import DuplicateElimination
+
     params = _parameters(name)
     unknown = sorted(set(overrides) - set(params))
     if unknown:
@@ -177,6 +179,8 @@ def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
         )
     for key, value in overrides.items():
         default, ours = params[key]
+        if isinstance(value, DuplicateElimination) and key == "eliminate_duplicates":
+            continue
         if ours and isinstance(default, bool) and not isinstance(value, bool | np.bool_):
             raise ValueError(f"{key}: must be true or false, got {value!r}")
 
