@@ -237,3 +237,32 @@ def test_bad_arguments_are_one_line_and_exit_2(suite, capsys, tmp_path, argv, me
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_translation_script_moves_only_the_variables(monkeypatch):
+    from pymoo.problems import get_problem
+
+    for mod in load_benchmark("translation"):
+        base = get_problem("zdt1")
+        rng = np.random.default_rng(0)
+        for name, (scale, offset) in mod.TRANSFORMS.items():
+            moved = mod.Moved(base, scale, offset)
+            # the box is the image of [0, 1]^n, and the objectives are the base's at x = T(y)
+            np.testing.assert_allclose(
+                np.sort([scale * moved.xl + offset, scale * moved.xu + offset], axis=0),
+                [base.xl, base.xu],
+                err_msg=name,
+            )
+            y = moved.xl + rng.random((20, base.n_var)) * (moved.xu - moved.xl)
+            np.testing.assert_allclose(
+                moved.evaluate(y), base.evaluate(scale * y + offset), rtol=1e-12, atol=1e-12
+            )
+            # the Pareto set moves with T: x_2..x_n = 0 is y = -offset / scale
+            y_set = np.full((5, base.n_var), -offset / scale)
+            y_set[:, 0] = (np.linspace(0, 1, 5) - offset) / scale
+            F = moved.evaluate(y_set)
+            np.testing.assert_allclose(F[:, 1], 1 - np.sqrt(F[:, 0]), atol=1e-9)
+        monkeypatch.setattr(mod, "POP", 10)
+        monkeypatch.setattr(mod, "N_EVAL", 100)
+        igd = mod.run("zdt1", "shift x = y - 100", "ncmowoa", 1)
+        assert math.isfinite(igd) and igd > 0

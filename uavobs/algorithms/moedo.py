@@ -44,6 +44,11 @@ archive's first front. The code's misaligned archive rows (it stacks ``2N`` solu
 against ``N`` fitness rows) are not reproduced, and the initial population also enters the
 archive so that a result exists after the first generation.
 
+Not translation-invariant (as EDO itself): the exploitation move subtracts ``sigma2 = mu**2``
+(units of x squared) from a position, which pulls towards x = 0. On ZDT1, whose Pareto set
+lies at x_2..x_n = 0, the paper variant's median IGD is 0.0049; moved off the origin or
+mirrored it is 0.46-0.78, where NSGA-II's does not change (``benchmarks/translation.py``).
+
 The EDO iteration counter ``t`` runs ``1..Tp`` with ``Tp`` the number of offspring
 generations: from the termination (``("n_gen", G)`` gives ``G - 1``, ``("n_eval", E)`` gives
 ``ceil(E / pop_size) - 1``) or the explicit ``n_iter``.

@@ -449,6 +449,13 @@ class NCMOWOA(Algorithm):
     a single objective, as pymoo's ``filter_optimum``); the archive ``pop`` keeps NCESS's
     copies. The a-schedule's Tp is read from ``n_iter`` or the termination, again whenever
     ``termination`` is replaced (pymoo's recipe for extending a checkpointed run).
+
+    Not translation-invariant (as WOA itself): ``D = |C X* - X|`` scales the leader by
+    ``C = 2 r2``, so the encircling and search steps are as large as the leader's distance
+    from the origin. Problems whose optimum lies at x = 0, such as the ZDT family, favour
+    it: moved off the origin, ZDT1's median IGD rises from 0.0052 to 0.062-0.074 and
+    ZDT6's from 0.0035 to 0.19-0.21, where NSGA-II's does not change
+    (``benchmarks/translation.py``). Centre a problem's variables where that matters.
     """
 
     def __init__(
@@ -514,7 +521,11 @@ class NCMOWOA(Algorithm):
                 and stop the search (a whale equal to the leader has D = 0). pymoo's
                 ``NoDuplicateElimination()`` means False, ``DefaultDuplicateElimination()``
                 (default epsilon) True; a tolerance or custom comparison is refused.
-            sampling: initial population (SPEC: uniform in the bounds).
+            sampling: initial population (SPEC: uniform in the bounds). Every row is a
+                whale: a sampling of another size than ``pop_size`` flies all its rows in
+                the first WOA iteration (NCESS then keeps ``pop_size`` of parents and
+                offspring, or all of them while there are fewer, so a small start doubles),
+                where pymoo's NSGA-II makes ``pop_size`` offspring from any start.
             output: pymoo display output.
             repair: a pymoo ``Repair`` (e.g. ``RoundingRepair()`` for integer variables),
                 applied as pymoo's genetic algorithms apply it: to the unevaluated initial
