@@ -76,9 +76,10 @@ class ScalarR(M.MOPSO):
 class HorizonG(M.MOPSO):
     """mutation horizon Gmax = n_gen (C: t < Gmax*pM with Gmax cycles) instead of n_gen - 1."""
 
-    def _setup(self, problem, **kw):
-        super()._setup(problem, **kw)
-        self.max_iter = self.max_iter + 1
+    def _horizon(self, swarm_size=None):
+        # MOPSO resolves its horizon again at every flight (`current_horizon`), so the +1
+        # goes on what it returns, not on the max_iter set at setup
+        return super()._horizon(swarm_size) + 1
 
 
 VARIANTS = {
