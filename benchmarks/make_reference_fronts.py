@@ -1,4 +1,9 @@
-"""Compute the true Pareto fronts of SRN and MW3 (the suite's references) into benchmarks/data/.
+"""Compute the suite's reference fronts that pymoo cannot give at 1000 points into benchmarks/data/.
+
+SRN and MW3: the true fronts (below). ZDT3, MW1 and C2DTLZ2: pymoo's own analytic fronts
+are right, but asked for 1000 candidates they give 997 (ZDT3: dominated region ends
+removed), 450 and 540 points (MW1, C2DTLZ2: only the feasible candidates); here pymoo is
+asked for 20001 candidates and the front thinned to exactly 1000 of them.
 
 pymoo's fronts of these two problems are not the true fronts:
 
@@ -22,10 +27,11 @@ of 1.001 until it is feasible, which leaves it up to 0.009 away from the true fr
 of its points are dominated by true ones. Checked against 2e6 random feasible (a, s): none
 may dominate a front point.
 
-Each front is thinned to 1000 points equally spaced by arc length in objectives normalised
-by its ideal and nadir (every kept point is one of the computed optima, none interpolated).
+Each front is thinned to exactly 1000 distinct points spread by arc length in objectives
+normalised by its ideal and nadir (`thin_by_arc_length`; every kept point is one of the
+computed optima, none interpolated).
 
-Usage: ``python benchmarks/make_reference_fronts.py`` (about a minute).
+Usage: ``python benchmarks/make_reference_fronts.py`` (a few minutes).
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ from uavobs.metrics import reference_front  # noqa: E402
 DATA = REPO / "benchmarks" / "data"
 N_LEVELS = 3000
 N_POINTS = 1000
+N_DENSE = 20001  # candidates asked of pymoo for ZDT3, MW1 and C2DTLZ2
 BOUNDS = [(-20.0, 20.0)] * 2
 
 
@@ -95,12 +102,74 @@ def trace_front() -> np.ndarray:
 
 
 def thin_by_arc_length(P: np.ndarray, n: int) -> np.ndarray:
-    """n of P's points, nearest to n equally spaced arc-length positions (normalised)."""
+    """Exactly n distinct points of P, spread by arc length in normalised objectives.
+
+    P is sorted by f1 and normalised by its ideal and nadir; the arc length counts each step
+    between neighbours, but a jump between two pieces of a disconnected front counts only
+    as much as 10 median steps, so the gaps do not draw points. Each of n equally spaced
+    arc-length positions takes the nearest point not taken yet (in order), so no two
+    positions share one and every kept point is one of P's, none interpolated.
+    """
     P = P[np.argsort(P[:, 0])]
+    if len(P) < n:
+        raise SystemExit(f"only {len(P)} optima to thin to {n}")
     Pn = (P - P.min(axis=0)) / np.ptp(P, axis=0)
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Pn, axis=0), axis=1))])
-    idx = np.unique(np.abs(s[None, :] - np.linspace(0, s[-1], n)[:, None]).argmin(axis=1))
-    return P[idx]
+    step = np.linalg.norm(np.diff(Pn, axis=0), axis=1)
+    step = np.minimum(step, 10.0 * np.median(step))
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    taken = np.zeros(len(P), dtype=bool)
+    idx = []
+    for target in np.linspace(0.0, s[-1], n):
+        order = np.argsort(np.abs(s - target), kind="stable")
+        i = order[np.argmax(~taken[order])]
+        taken[i] = True
+        idx.append(i)
+    return P[np.sort(idx)]
+
+
+def pymoo_dense_front(name: str, n: int) -> tuple[np.ndarray, str]:
+    """pymoo's own analytic front of ``name`` asked for n candidates, non-dominated and distinct
+    (ZDT3: n points over its 5 regions; MW1: f1 = linspace(0, 1, n), the feasible ones;
+    C2DTLZ2: n Das-Dennis directions, the feasible ones), and how it was asked."""
+    if name == "zdt3":
+        return reference_front(get_problem("zdt3").pareto_front(n_points=n)), (
+            f"pymoo's analytic front, {n} candidates over its 5 regions, dominated ends removed"
+        )
+    if name == "mw1":
+        dirs = np.column_stack([np.linspace(0.0, 1.0, n), np.zeros(n)])
+        return reference_front(get_problem("mw1").pareto_front(ref_dirs=dirs)), (
+            f"pymoo's analytic front at f1 = linspace(0, 1, {n}), its feasible points"
+        )
+    if name == "c2dtlz2":
+        from pymoo.util.ref_dirs import get_reference_directions
+
+        dirs = get_reference_directions("das-dennis", 2, n_partitions=n - 1)
+        return reference_front(get_problem("c2dtlz2", n_obj=2).pareto_front(ref_dirs=dirs)), (
+            f"pymoo's analytic front at {n} Das-Dennis directions, its feasible points"
+        )
+    raise ValueError(name)
+
+
+def check_dense(name: str, front: np.ndarray, dense: np.ndarray) -> str:
+    """How far pymoo's 1000-candidate front and the dense one lie from the thinned front."""
+    kw = {
+        "zdt3": {"n_points": 1000},
+        "mw1": {"ref_dirs": np.column_stack([np.linspace(0, 1, 1000), np.zeros(1000)])},
+    }.get(name)
+    if name == "c2dtlz2":
+        from pymoo.util.ref_dirs import get_reference_directions
+
+        kw = {"ref_dirs": get_reference_directions("das-dennis", 2, n_partitions=999)}
+    problem = get_problem(name, n_obj=2) if name == "c2dtlz2" else get_problem(name)
+    small = reference_front(problem.pareto_front(**kw))
+    on = np.min(np.linalg.norm(dense[:, None] - front[None], axis=2), axis=0).max()
+    if on > 0:
+        raise SystemExit(f"{name}: a thinned point is not one of the dense front's")
+    far = np.min(np.linalg.norm(small[:, None] - front[None], axis=2), axis=1).max()
+    return (
+        f"check: every point is one of the {len(dense)} dense optima; pymoo's 1000-candidate "
+        f"front ({len(small)} points) lies at most {far:.3g} from this one"
+    )
 
 
 def mw3_violations(a: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -189,6 +258,10 @@ def main() -> None:
     P = mw3_front()
     front = thin_by_arc_length(P, N_POINTS)
     print(write_front("MW3", "smallest feasible g per f1", len(P), front, check_mw3(P)))
+    for name in ("zdt3", "mw1", "c2dtlz2"):
+        P, method = pymoo_dense_front(name, N_DENSE)
+        front = thin_by_arc_length(P, N_POINTS)
+        print(write_front(name.upper(), method, len(P), front, check_dense(name, front, P)))
 
 
 if __name__ == "__main__":

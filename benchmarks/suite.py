@@ -42,7 +42,6 @@ from pymoo.indicators.gd import GD
 from pymoo.indicators.igd import IGD
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
-from pymoo.util.ref_dirs import get_reference_directions
 from scipy.stats import mannwhitneyu
 
 from uavobs.algorithms.registry import ALGORITHMS, get_algorithm
@@ -86,11 +85,6 @@ def _unit_interval_dirs(n: int = N_FRONT) -> np.ndarray:
     return F
 
 
-def _das_dennis_2d(n: int = N_FRONT) -> np.ndarray:
-    """n uniform two-objective reference directions (Das-Dennis, n - 1 partitions)."""
-    return get_reference_directions("das-dennis", 2, n_partitions=n - 1)
-
-
 @dataclass(frozen=True)
 class ProblemSpec:
     """A suite problem: pymoo name, ``get_problem`` keywords and how to ask for its front."""
@@ -104,8 +98,9 @@ class ProblemSpec:
 
 
 # pymoo names the front-resolution keyword differently per problem; each entry asks for
-# 1000 points (or 1000 candidates that pymoo then filters by the problem's constraint);
-# SRN and MW3 read a shipped front instead (``front_file``).
+# 1000 points; where pymoo cannot give 1000 (ZDT3, MW1, C2DTLZ2 filter their candidates) or
+# its front is not the true one (SRN, MW3), a shipped 1000-point front is read instead
+# (``front_file``, from `benchmarks/make_reference_fronts.py`).
 PROBLEMS: dict[str, ProblemSpec] = {
     s.name: s
     for s in (
@@ -115,8 +110,11 @@ PROBLEMS: dict[str, ProblemSpec] = {
             "ZDT3",
             "zdt3",
             {},
-            lambda: {"n_points": N_FRONT},
-            "5 regions x 200 points; the region ends that are dominated are removed",
+            None,
+            "pymoo's analytic front asked for 20001 points over its 5 regions, dominated "
+            "region ends removed, thinned to 1000 (`benchmarks/make_reference_fronts.py`; "
+            "asked for 1000 it gives 997)",
+            "zdt3_front.csv",
         ),
         ProblemSpec("ZDT4", "zdt4", {}, lambda: {"n_pareto_points": N_FRONT}),
         ProblemSpec("ZDT6", "zdt6", {}, lambda: {"n_pareto_points": N_FRONT}),
@@ -135,8 +133,11 @@ PROBLEMS: dict[str, ProblemSpec] = {
             "MW1",
             "mw1",
             {},
-            lambda: {"ref_dirs": _unit_interval_dirs()},
-            "1000 candidates f1 = linspace(0, 1); pymoo keeps the feasible ones",
+            None,
+            "pymoo's analytic front at 20001 candidates f1 = linspace(0, 1), its 9005 "
+            "feasible points thinned to 1000 (`benchmarks/make_reference_fronts.py`; asked "
+            "for 1000 it keeps 450)",
+            "mw1_front.csv",
         ),
         ProblemSpec("MW2", "mw2", {}, lambda: {"ref_dirs": _unit_interval_dirs()}),
         ProblemSpec(
@@ -153,8 +154,11 @@ PROBLEMS: dict[str, ProblemSpec] = {
             "C2DTLZ2",
             "c2dtlz2",
             {"n_obj": 2},
-            lambda: {"ref_dirs": _das_dennis_2d()},
-            "1000 Das-Dennis directions; pymoo keeps the feasible ones (r = 0.2)",
+            None,
+            "pymoo's analytic front at 20001 Das-Dennis directions, its 10813 feasible "
+            "points (r = 0.2) thinned to 1000 (`benchmarks/make_reference_fronts.py`; asked "
+            "for 1000 it keeps 540)",
+            "c2dtlz2_front.csv",
         ),
     )
 }
@@ -475,7 +479,9 @@ def render_markdown(
         "- **IGD** = pymoo `IGD` (mean distance from each reference point to the nearest "
         "result point) in raw objectives, against the reference front below: the headline. "
         "**IGD_paper** = `uavobs.metrics.igd_paper` (SPEC 9: sqrt of the sum of squared "
-        "distances / |P*|, objectives normalised by the reference front's ideal and nadir). "
+        "distances / |P*|, objectives normalised by the reference front's ideal and nadir); "
+        "**GD_paper** = `uavobs.metrics.gd_paper`, the same sum from the result's points "
+        "(/ |P|). "
         f"**HV** = pymoo `HV` on the same normalised objectives, reference point "
         f"{HV_REF_POINT} (the exact ZDT1 front scores 0.877)."
     )
@@ -489,8 +495,16 @@ def render_markdown(
     )
     p_min = min_attainable_p(n_seeds)
     L.append(
-        f"- With {n_seeds} seeds per algorithm the smallest attainable p is {p_min:.2g}"
-        + (f", so no sign can differ from **=** at {ALPHA}." if p_min >= ALPHA else ".")
+        f"- With {n_seeds} seeds per algorithm and no ties the smallest attainable p is "
+        f"{p_min:.2g}"
+        + (f", so no sign can differ from **=** at {ALPHA}" if p_min >= ALPHA else "")
+        + "; tied values (several runs without a feasible result) lower it a little, as "
+        "scipy's normal approximation then corrects the variance for ties."
+    )
+    L.append(
+        "- A cell marked (k/n) is the median of its k feasible runs only: it can look better "
+        "than a cell of an algorithm that is feasible more often; the rank test, which counts "
+        "each failed run as worst, is the comparison."
     )
     if "mopso_cd" in algorithms:
         L.append(
@@ -500,7 +514,9 @@ def render_markdown(
             "`RandomTruncation`, whose generator is unseeded: `pymoo/util/archive.py`, "
             "`random_state=None` -> `np.random.default_rng(None)`); the registry class draws "
             "that truncation from the algorithm's `random_state`, so every row here, mopso_cd "
-            "included, is bit-reproducible per (problem, seed)."
+            "included, is bit-reproducible per (problem, seed) on one type of CPU. Another "
+            "CPU can change the last bits of numpy's vectorised arithmetic (its SIMD paths "
+            "differ), and a run amplifies them: the per-seed values then differ a little."
         )
     L.append(
         "- Registry settings: nsga2 SBX(prob 0.9, eta 15) + PM(prob_var 0.1, eta 20); nsga3 "
@@ -548,9 +564,11 @@ def render_markdown(
     L.append("## Full table\n")
     L.append(
         "| problem | algorithm | feasible | IGD median | IGD IQR | IGD_paper median | "
-        "IGD_paper IQR | HV median | HV IQR | p vs " + baseline + " | sign | wall s (median) |"
+        "IGD_paper IQR | GD_paper median | GD_paper IQR | HV median | HV IQR | p vs "
+        + baseline
+        + " | sign | wall s (median) |"
     )
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for p in problems:
         for a in algorithms:
             r = S.loc[(p, a)]
@@ -558,6 +576,7 @@ def render_markdown(
                 f"| {PROBLEMS[p].label} | {a} | {int(r['n_feasible_runs'])}/{int(r['n_runs'])} | "
                 f"{_fmt(r['igd_median'])} | {_fmt(r['igd_iqr'], 2)} | "
                 f"{_fmt(r['igd_paper_median'])} | {_fmt(r['igd_paper_iqr'], 2)} | "
+                f"{_fmt(r['gd_paper_median'])} | {_fmt(r['gd_paper_iqr'], 2)} | "
                 f"{_fmt(r['hv_median'])} | {_fmt(r['hv_iqr'], 2)} | "
                 f"{'—' if a == baseline else _fmt_p(r['p_vs_baseline'])} | "
                 f"{'' if a == baseline else r['sign']} | {r['wall_s_median']:.2f} |"

@@ -77,16 +77,39 @@ def test_runs_are_deterministic_and_front_sizes(suite):
     a = suite.run_one("zdt1", "nsga2", 3, n_eval=1000)
     b = suite.run_one("zdt1", "nsga2", 3, n_eval=1000)
     assert a["igd"] == b["igd"] and a["hv"] == b["hv"]
-    # pymoo filters MW1's and C2DTLZ2's 1000 candidates by their constraints; ZDT3's front
-    # contains dominated points, removed; MW3's and SRN's are shipped (benchmarks/data/)
-    sizes = {p: suite.reference_front_for(p) for p in ("zdt3", "mw1", "mw3", "c2dtlz2", "srn")}
-    assert {p: (n_raw, len(f)) for p, (f, n_raw) in sizes.items()} == {
-        "zdt3": (1000, 997),
-        "mw1": (450, 450),
-        "mw3": (957, 957),
-        "c2dtlz2": (540, 540),
-        "srn": (995, 995),
-    }
+    # every reference front has 1000 distinct non-dominated points: pymoo's own where it
+    # gives 1000, else a shipped one (benchmarks/data/, make_reference_fronts.py)
+    for p in suite.PROBLEMS:
+        front, n_raw = suite.reference_front_for(p)
+        assert (n_raw, len(front)) == (1000, 1000), p
+        assert len(np.unique(front, axis=0)) == 1000, p
+    shipped = {p for p, spec in suite.PROBLEMS.items() if spec.front_file}
+    assert shipped == {"zdt3", "srn", "mw1", "mw3", "c2dtlz2"}
+
+
+def test_shipped_pymoo_fronts_are_pymoos_own_points(suite):
+    # ZDT3, MW1 and C2DTLZ2: pymoo's analytic front, densely asked for and thinned
+    from pymoo.problems import get_problem
+
+    zdt3 = suite.reference_front_for("zdt3")[0]
+    x1 = zdt3[:, 0]  # f1 = x1, and g = 1 on the set
+    np.testing.assert_allclose(
+        zdt3[:, 1], 1 - np.sqrt(x1) - x1 * np.sin(10 * np.pi * x1), atol=1e-12
+    )
+    mw1 = suite.reference_front_for("mw1")[0]
+    # the same points again from pymoo's front at their own f1
+    again = get_problem("mw1").pareto_front(
+        ref_dirs=np.column_stack([mw1[:, 0], np.zeros(len(mw1))])
+    )
+    np.testing.assert_allclose(np.sort(again, axis=0), np.sort(mw1, axis=0), atol=1e-12)
+    c2 = suite.reference_front_for("c2dtlz2")[0]
+    np.testing.assert_allclose(np.hypot(c2[:, 0], c2[:, 1]), 1.0, atol=1e-12)
+    # spread: no two neighbours closer than half the median step (no clusters)
+    for p in ("zdt3", "mw1", "c2dtlz2", "srn", "mw3"):
+        f = suite.reference_front_for(p)[0]
+        f = (f - f.min(axis=0)) / np.ptp(f, axis=0)
+        d = np.linalg.norm(np.diff(f[np.argsort(f[:, 0])], axis=0), axis=1)
+        assert d.min() > 0.3 * np.median(d), p
 
 
 def test_rank_sum_sign_and_infeasible_runs(suite):
