@@ -178,12 +178,12 @@ def make_problem(name: str) -> Problem:
 def reference_front_for(name: str) -> tuple[np.ndarray, int]:
     """Reference front of a suite problem and the size its source returned before filtering.
 
-    The source is the shipped file of ``front_file`` (SRN, MW3: the true fronts of
-    ``benchmarks/make_reference_fronts.py``) or else ``Problem.pareto_front``, which caches
-    its first answer whatever its arguments, so a fresh instance is asked each time. The
-    answer is reduced to its non-dominated, distinct points
-    (``uavobs.metrics.reference_front``): pymoo's ZDT3 front contains a few dominated
-    points. Returns ``(front (n_ref, 2), n_source)``; the array is read-only.
+    The source is the shipped file of ``front_file`` (``benchmarks/make_reference_fronts.py``:
+    the true SRN and MW3 fronts; pymoo's own ZDT3, MW1 and C2DTLZ2 fronts, densely asked
+    for and thinned to 1000) or else ``Problem.pareto_front``, which caches its first answer
+    whatever its arguments, so a fresh instance is asked each time. The answer is reduced to
+    its non-dominated, distinct points (``uavobs.metrics.reference_front``). Returns
+    ``(front (n_ref, 2), n_source)``; the array is read-only.
     """
     spec = PROBLEMS[name]
     if spec.front_file is not None:
