@@ -7,6 +7,8 @@ import math
 import numbers
 from typing import Any
 
+import numpy as np
+
 __all__ = ["check_bool", "check_int", "check_real", "check_eliminate_duplicates"]
 
 
@@ -51,8 +53,6 @@ def check_real(
 def check_bool(name: str, value: Any) -> bool:
     """Return ``value`` as a bool; only True/False (Python or numpy) pass, so a string such
     as "false" or an object is refused rather than read by its truth value."""
-    import numpy as np
-
     if not isinstance(value, bool | np.bool_):
         raise TypeError(f"{name}: must be True or False, got {value!r}")
     return bool(value)
