@@ -46,6 +46,7 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
 from uavobs._checks import check_bool, check_eliminate_duplicates, check_int, check_real
+from uavobs.algorithms._crowding import CrowdingDistance
 from uavobs.algorithms._termination import (
     current_horizon,
     default_termination_for,
@@ -413,7 +414,10 @@ class FewDistinctSafe:
 
 def crowding_function(name: Any) -> Any:
     """pymoo's crowding metric ``name`` (``get_crowding_function``), made safe on fronts of
-    copies where pymoo's is not (`FewDistinctSafe`)."""
+    copies where pymoo's is not (`FewDistinctSafe`); "cd" is `CrowdingDistance`, pymoo's
+    crowding distance bit for bit with fewer numpy calls."""
+    if isinstance(name, str) and name == "cd":
+        return CrowdingDistance()  # the same values as pymoo's "cd", faster (`_crowding`)
     crowding = get_crowding_function(name)
     return FewDistinctSafe(crowding) if isinstance(crowding, FuncionalDiversityMNN) else crowding
 
