@@ -43,10 +43,9 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.display.output import Output
 from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-from pymoo.util.randomized_argsort import randomized_argsort
 
 from uavobs._checks import check_bool, check_eliminate_duplicates, check_int, check_real
-from uavobs.algorithms._crowding import CrowdingDistance
+from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts, randomized_argsort
 from uavobs.algorithms._termination import (
     current_horizon,
     default_termination_for,
@@ -200,7 +199,7 @@ def rank_and_crowding(
 
     The same steps on an array: non-dominated sorting until ``n_survive`` are ranked, whole
     fronts while they fit, and the splitting front by crowding distance (``crowding``, a
-    pymoo crowding function) with ties broken by ``randomized_argsort`` from
+    pymoo crowding function) with ties broken by pymoo's randomized argsort (`_survival`) from
     ``random_state`` — the one random draw. Survivors come in pymoo's order. If ``fronts``
     is a list, (front indices, crowding) of every ranked front is appended to it (pymoo
     stores these as ``rank``/``crowding`` on the individuals); otherwise the crowding of
@@ -215,7 +214,7 @@ def rank_and_crowding(
             n_remove = n_kept + len(front) - n_survive
             cd = crowding.do(F[front, :], n_remove=n_remove)
             I = randomized_argsort(  # noqa: E741
-                cd, order="descending", method="numpy", random_state=random_state
+                cd, order="descending", random_state=random_state
             )[:-n_remove]
         elif fronts is not None:
             cd = crowding.do(F[front, :], n_remove=0)
@@ -417,7 +416,7 @@ def crowding_function(name: Any) -> Any:
     copies where pymoo's is not (`FewDistinctSafe`); "cd" is `CrowdingDistance`, pymoo's
     crowding distance bit for bit with fewer numpy calls."""
     if isinstance(name, str) and name == "cd":
-        return CrowdingDistance()  # the same values as pymoo's "cd", faster (`_crowding`)
+        return CrowdingDistance()  # the same values as pymoo's "cd", faster (`_survival`)
     crowding = get_crowding_function(name)
     return FewDistinctSafe(crowding) if isinstance(crowding, FuncionalDiversityMNN) else crowding
 
@@ -567,7 +566,7 @@ class NCMOWOA(Algorithm):
         self.survival.crowding_func = crowding_function(crowding_func)
         self.survival.filter_infeasible = False
 
-        self._nds = NonDominatedSorting()
+        self._nds = NonDominatedFronts()
         self._crowding = crowding_function(crowding_func)
 
         # the WOA coefficient used for the latest infill (for inspection)
@@ -794,7 +793,7 @@ def ncmowoa_arrays(
     leader_feasibility_first = check_bool("leader_feasibility_first", leader_feasibility_first)
     eliminate_duplicates = check_eliminate_duplicates(eliminate_duplicates)
     rs = np.random.default_rng(seed)
-    nds = NonDominatedSorting()
+    nds = NonDominatedFronts()
     survival_crowding = crowding_function(crowding_func)
     leader_crowding = crowding_function(crowding_func)
     xl, xu = problem.bounds()

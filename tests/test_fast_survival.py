@@ -9,7 +9,7 @@ import pytest
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
 
-from uavobs.algorithms._crowding import CrowdingDistance, crowding_distance
+from uavobs.algorithms._survival import CrowdingDistance, crowding_distance
 from uavobs.algorithms.ncmowoa import crowding_function
 
 
@@ -89,3 +89,69 @@ def test_is_what_ncmowoa_uses_for_cd_and_survives_like_pymoo():
         )  # fmt: skip
         assert list(ours) == list(theirs)
         np.testing.assert_array_equal(pops[0].get("crowding"), pops[1].get("crowding"))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fronts_equal_pymoo_non_dominated_sorting(seed):
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    from uavobs.algorithms._survival import NonDominatedFronts
+
+    ours, theirs = NonDominatedFronts(), NonDominatedSorting()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for i, F in enumerate(_fronts(seed, 400)):
+            if F.shape[1] > 2 and np.isnan(F).any():
+                continue  # pymoo's sorting crashes here (below)
+            n_stop = [None, 1, len(F) // 2, len(F)][i % 4]
+            a, b = ours.do(F, n_stop_if_ranked=n_stop), theirs.do(F, n_stop_if_ranked=n_stop)
+            assert len(a) == len(b)
+            for fa, fb in zip(a, b, strict=True):
+                assert fa.dtype == fb.dtype
+                np.testing.assert_array_equal(fa, fb)
+            first = ours.do(F, only_non_dominated_front=True)
+            np.testing.assert_array_equal(first, theirs.do(F, only_non_dominated_front=True))
+    # settings it does not handle go to pymoo
+    F = np.random.default_rng(seed).random((30, 2))
+    fronts, rank = ours.do(F, return_rank=True)
+    np.testing.assert_array_equal(rank, theirs.do(F, return_rank=True)[1])
+    eps = NonDominatedFronts(epsilon=0.1).do(F)
+    assert [list(f) for f in eps] == [list(f) for f in NonDominatedSorting(epsilon=0.1).do(F)]
+    assert ours.do(np.empty((0, 2))) == [] and len(ours.do(np.empty((0, 2)), True, True)) == 0
+
+
+def test_fronts_refuse_nan_with_three_objectives_instead_of_crashing():
+    from uavobs.algorithms._survival import NonDominatedFronts
+
+    F = np.random.default_rng(0).random((72, 4))
+    F[3, 1] = np.nan
+    with pytest.raises(ValueError, match="F: NaN"):
+        NonDominatedFronts().do(F)
+    # two objectives: moocore ranks NaN rows, and so do we, as pymoo
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    F2 = F[:, :2].copy()
+    F2[5, 0] = np.nan
+    ours = NonDominatedFronts().do(F2)
+    theirs = NonDominatedSorting().do(F2)
+    assert [list(f) for f in ours] == [list(f) for f in theirs]
+
+
+def test_randomized_argsort_equals_pymoo_and_draws_the_same():
+    from pymoo.util.randomized_argsort import randomized_argsort as pymoo_ras
+
+    from uavobs.algorithms._survival import randomized_argsort
+
+    rng = np.random.default_rng(5)
+    for n in (0, 1, 2, 7, 50, 101):
+        A = np.round(rng.random(n), 1)  # ties, so the shuffle matters
+        for order in ("ascending", "descending"):
+            a, b = np.random.default_rng(n), np.random.default_rng(n)
+            ours = randomized_argsort(A, order=order, random_state=a)
+            theirs = pymoo_ras(A, method="numpy", order=order, random_state=b)
+            np.testing.assert_array_equal(ours, theirs)
+            assert a.random() == b.random()  # the same draws were taken
+    with pytest.raises(ValueError, match="order"):
+        randomized_argsort(A, order="up", random_state=rng)
+    with pytest.raises(TypeError, match="random_state"):
+        randomized_argsort(A)

@@ -1,0 +1,153 @@
+"""pymoo's survival kernels with the same results and fewer numpy calls, for NCMOWOA.
+
+NCMOWOA's planner runs rank-and-crowding twice per generation, 31 generations per step and
+300 steps per paper loop, on archives of at most 100 points: there the time goes to numpy
+and Python call overhead, not to arithmetic. Measured on the AMD EPYC host of
+``benchmarks/results/loop.txt``:
+
+- `CrowdingDistance`, pymoo's "cd" crowding (``calc_crowding_distance``). pymoo sorts the
+  front's columns and maps them back with 2-D fancy indexing (``F[I, np.arange(n_obj)]``,
+  ``dist[J, np.arange(n_obj)]``), whose cost grows quickly with the front: 75 µs for 51
+  points and 150 µs for 100 points of a two-objective front, 61 calls per planner step.
+  Here each objective is one contiguous row, gathered and scattered through flat indices:
+  50 µs at either size.
+- `NonDominatedFronts`, pymoo's ``NonDominatedSorting`` (the default method, moocore's
+  ``pareto_rank``) without the copy, the ``ranks.max()`` and the generic keyword handling
+  it pays per call: 17 µs against 30 µs for the fronts of 95 points.
+- `randomized_argsort`, pymoo's ``randomized_argsort(method="numpy")`` without its
+  random-state decorator: 11 µs against 19 µs for 50 values.
+
+Each gives pymoo's answer bit for bit (the same values, the same fronts in the same order,
+the same random draws), so a run is the same with either; ``tests/test_fast_survival.py``
+compares them with pymoo's on fronts with ties, copies, constant columns, infinities and
+NaN. The three together took the planner's algorithm time from 28.9 to about 19 ms per
+step there (interleaved runs; ``benchmarks/bench_loop.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from moocore import pareto_rank
+from pymoo.operators.survival.rank_and_crowding.metrics import CrowdingDiversity
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+__all__ = ["CrowdingDistance", "NonDominatedFronts", "crowding_distance", "randomized_argsort"]
+
+
+def crowding_distance(F: np.ndarray) -> np.ndarray:
+    """Crowding distance of each row of F (n, m), as pymoo's ``get_crowding_function("cd")``.
+
+    Fronts of at most two points get infinity everywhere. Otherwise each objective is
+    sorted stably (pymoo's mergesort), its gaps to the previous and next point (infinite
+    at the ends) are divided by the objective's range (a constant objective adds 0), and
+    the sum over objectives is divided by m. Dimensionless, ≥ 0 or infinite.
+    """
+    F = np.asarray(F, dtype=float)
+    n, m = F.shape
+    if n <= 2:
+        return np.full(n, np.inf)
+    Ft = F.T.copy()  # (m, n): each objective contiguous
+    # position of the k-th smallest value of objective j in the flattened Ft
+    flat = np.argsort(Ft, axis=1, kind="stable")
+    flat += np.arange(0, m * n, n)[:, None]
+    flat = flat.ravel()
+    # the sorted objectives between -inf and +inf, as pymoo's two vstacks
+    P = np.empty((m, n + 2))
+    P[:, 0] = -np.inf
+    P[:, n + 1] = np.inf
+    P[:, 1 : n + 1] = Ft.ravel()[flat].reshape(m, n)
+    # max - min of the sorted values: NaN sorts last, so a NaN range stays NaN
+    norm = P[:, n] - P[:, 1]
+    norm[norm == 0] = np.nan
+    gaps = P[:, 1:] - P[:, :-1]  # (m, n + 1): gap k lies between sorted points k-1 and k
+    gaps /= norm[:, None]
+    gaps[np.isnan(gaps)] = 0.0
+    per_objective = gaps[:, :-1] + gaps[:, 1:]  # distance to last + distance to next
+    unsorted = np.empty(m * n)
+    unsorted[flat] = per_objective.ravel()
+    return unsorted.reshape(m, n).T.sum(axis=1) / m
+
+
+class CrowdingDistance(CrowdingDiversity):
+    """pymoo's "cd" crowding metric (a ``CrowdingDiversity``) computed by `crowding_distance`.
+
+    A drop-in for ``get_crowding_function("cd")`` in ``RankAndCrowding`` or NCESS: the same
+    values, so the same survivors and the same random tie-breaking.
+    """
+
+    def do(self, F: np.ndarray, n_remove: int = 0, **kwargs: Any) -> np.ndarray:
+        return crowding_distance(F)
+
+    def _do(self, F: np.ndarray, n_remove: int | None = None, **kwargs: Any) -> np.ndarray:
+        return crowding_distance(F)
+
+
+class NonDominatedFronts(NonDominatedSorting):
+    """pymoo's ``NonDominatedSorting()`` with less overhead per call; the same fronts.
+
+    Fronts by moocore's ``pareto_rank``, as pymoo's default method: ``do(F)`` lists the
+    index arrays of the fronts in rank order, each in increasing index order, stopping
+    once ``n_stop_if_ranked`` points are ranked; ``only_non_dominated_front=True`` returns
+    the first front. Any other setting (an ``epsilon``, a ``dominator``, ``return_rank``,
+    ``n_fronts``, extra keywords) goes to pymoo's own ``do``. NaN objectives with three
+    or more objectives raise ValueError (pymoo's sorting crashes the interpreter there).
+    """
+
+    def do(
+        self,
+        F: np.ndarray,
+        return_rank: bool = False,
+        only_non_dominated_front: bool = False,
+        n_stop_if_ranked: int | None = None,
+        n_fronts: int | None = None,
+        **kwargs: Any,
+    ) -> Any:
+        generic = self.epsilon is not None or self.dominator is not None
+        if generic or return_rank or n_fronts is not None or kwargs or len(F) == 0:
+            return super().do(
+                F, return_rank, only_non_dominated_front, n_stop_if_ranked, n_fronts, **kwargs
+            )
+        F = np.asarray(F, dtype=float)
+        if F.shape[1] > 2 and np.isnan(F).any():
+            # moocore 0.3.2's pareto_rank crashes the interpreter (segmentation fault) on
+            # NaN with three or more objectives, and pymoo's NonDominatedSorting with it
+            raise ValueError(
+                "F: NaN objective values cannot be sorted with 3 or more objectives "
+                "(moocore's pareto_rank crashes on them); replace them first"
+            )
+        ranks = pareto_rank(F)
+        if only_non_dominated_front:
+            return np.flatnonzero(ranks == 0)
+        fronts = []
+        n_ranked = 0
+        rank = 0
+        while True:
+            front = np.flatnonzero(ranks == rank)
+            if len(front) == 0:  # ranks run 0, 1, ..., max without a gap
+                break
+            fronts.append(front)
+            n_ranked += len(front)
+            rank += 1
+            if n_stop_if_ranked is not None and n_ranked >= n_stop_if_ranked:
+                break  # after the front, as pymoo: at least one front is returned
+        return fronts
+
+
+def randomized_argsort(
+    A: np.ndarray, order: str = "ascending", random_state: np.random.Generator | None = None
+) -> np.ndarray:
+    """pymoo's ``randomized_argsort(A, method="numpy", order=order, random_state=...)``.
+
+    Shuffle by ``random_state.permutation(len(A))`` (the one draw), sort the shuffled
+    values by numpy's quicksort and map back, so that ties come in random order; reversed
+    for ``order="descending"``. Indices into A.
+    """
+    if random_state is None:
+        raise TypeError("random_state: a numpy Generator is required")
+    if order not in ("ascending", "descending"):
+        raise ValueError(f"order: must be 'ascending' or 'descending', got {order!r}")
+    P = random_state.permutation(len(A))
+    I = P[np.argsort(A[P], kind="quicksort")]  # noqa: E741 (pymoo's name)
+    return I[::-1] if order == "descending" else I
