@@ -20,8 +20,9 @@ and Python call overhead, not to arithmetic. Measured on the AMD EPYC host of
 Each gives pymoo's answer bit for bit (the same values, the same fronts in the same order,
 the same random draws), so a run is the same with either; ``tests/test_fast_survival.py``
 compares them with pymoo's on fronts with ties, copies, constant columns, infinities and
-NaN. The three together took the planner's algorithm time from 28.9 to about 19 ms per
-step there (interleaved runs; ``benchmarks/bench_loop.py``).
+NaN. Together they take the planner's step from 48.3 to 42.0 ms there (the algorithm's
+part from 25.6 to 19.3 ms; medians of three runs that alternate the two versions on the
+first 40 steps of the paper loop, with the same results).
 """
 
 from __future__ import annotations
