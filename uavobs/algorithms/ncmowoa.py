@@ -564,6 +564,7 @@ class NCMOWOA(Algorithm):
         # done in `_ncess` on cached arrays, as Survival.do would do it.
         self.survival = RankAndCrowding(crowding_func=crowding_func)
         self.survival.crowding_func = crowding_function(crowding_func)
+        self.survival.nds = NonDominatedFronts()  # pymoo's fronts, less overhead (`_survival`)
         self.survival.filter_infeasible = False
 
         self._nds = NonDominatedFronts()
