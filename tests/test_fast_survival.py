@@ -101,8 +101,8 @@ def test_fronts_equal_pymoo_non_dominated_sorting(seed):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for i, F in enumerate(_fronts(seed, 400)):
-            if F.shape[1] > 2 and np.isnan(F).any():
-                continue  # pymoo's sorting crashes here (below)
+            if F.shape[1] >= 3 and np.isinf(F).any():
+                continue  # pymoo's sorting can crash here (see below)
             n_stop = [None, 1, len(F) // 2, len(F)][i % 4]
             a, b = ours.do(F, n_stop_if_ranked=n_stop), theirs.do(F, n_stop_if_ranked=n_stop)
             assert len(a) == len(b)
@@ -120,21 +120,70 @@ def test_fronts_equal_pymoo_non_dominated_sorting(seed):
     assert ours.do(np.empty((0, 2))) == [] and len(ours.do(np.empty((0, 2)), True, True)) == 0
 
 
-def test_fronts_refuse_nan_with_three_objectives_instead_of_crashing():
+def _brute_force_ranks(F: np.ndarray) -> np.ndarray:
+    """Pareto ranks by peeling: a point's rank is the number of fronts removed before it is
+    dominated by none of the rest (dominance: <= everywhere and < somewhere)."""
+    le = np.all(F[:, None, :] <= F[None, :, :], axis=2)
+    lt = np.any(F[:, None, :] < F[None, :, :], axis=2)
+    dominates = le & lt  # dominates[i, j]: i dominates j
+    ranks = np.full(len(F), -1)
+    left = np.ones(len(F), dtype=bool)
+    rank = 0
+    while left.any():
+        front = left & ~(dominates & left[:, None]).any(axis=0)  # dominated by none left
+        ranks[front] = rank
+        left &= ~front
+        rank += 1
+    return ranks
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5])
+def test_fronts_with_infinite_objectives_are_the_true_fronts(m):
     from uavobs.algorithms._survival import NonDominatedFronts
 
-    F = np.random.default_rng(0).random((72, 4))
-    F[3, 1] = np.nan
-    with pytest.raises(ValueError, match="F: NaN"):
+    rng = np.random.default_rng(m)
+    for case in range(40):
+        F = np.round(rng.random((int(rng.integers(3, 60)), m)) * 4) / 4
+        F[rng.random(F.shape) < 0.08] = -np.inf
+        F[rng.random(F.shape) < 0.08] = np.inf
+        if case % 4 == 0:
+            F[:, 0] = -np.inf  # a whole column infinite
+        fronts = NonDominatedFronts().do(F)
+        ranks = np.empty(len(F), dtype=int)
+        for r, front in enumerate(fronts):
+            ranks[front] = r
+        np.testing.assert_array_equal(ranks, _brute_force_ranks(F))
+    # NaN beside infinities (the fronts on which pymoo's sorting crashed): sorted, no crash
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for F in _fronts(0, 200):
+            if F.shape[1] == m:
+                n_sorted = sum(len(f) for f in NonDominatedFronts().do(F))
+                assert n_sorted == len(F)
+    F = np.array([[-np.inf, 0.0, 1.0], [-1.7976931348623157e308, 1.0, 0.0], [0.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="F: objective 0"):
         NonDominatedFronts().do(F)
-    # two objectives: moocore ranks NaN rows, and so do we, as pymoo
-    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-    F2 = F[:, :2].copy()
-    F2[5, 0] = np.nan
-    ours = NonDominatedFronts().do(F2)
-    theirs = NonDominatedSorting().do(F2)
-    assert [list(f) for f in ours] == [list(f) for f in theirs]
+
+def test_pymoo_sorting_crashes_on_minus_inf_with_three_objectives():
+    # the moocore bug worked around above (in 3-D on most such fronts); once moocore no
+    # longer crashes, the work-around can go
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting\n"
+        "rng = np.random.default_rng(1)\n"
+        "F = rng.random((60, 3)); F[rng.random(F.shape) < 0.05] = -np.inf\n"
+        "NonDominatedSorting().do(F)\n"
+    )
+    crashed = subprocess.run([sys.executable, "-c", code], capture_output=True).returncode != 0
+    import moocore
+
+    if not crashed:
+        pytest.skip(f"moocore {moocore.__version__} no longer crashes on -inf in 3-D")
+    assert crashed
 
 
 def test_randomized_argsort_equals_pymoo_and_draws_the_same():
@@ -155,3 +204,33 @@ def test_randomized_argsort_equals_pymoo_and_draws_the_same():
         randomized_argsort(A, order="up", random_state=rng)
     with pytest.raises(TypeError, match="random_state"):
         randomized_argsort(A)
+
+
+@pytest.mark.parametrize("name", ["ncmowoa", "mopso", "moedo"])
+def test_our_algorithms_run_on_minus_inf_with_three_objectives(name):
+    # pymoo's NSGA-II, NSGA-III and MOPSO-CD crash the interpreter on this problem (moocore);
+    # ours sort through NonDominatedFronts. In a subprocess, so that a crash fails one test.
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from pymoo.core.problem import Problem\n"
+        "from pymoo.optimize import minimize\n"
+        "from uavobs.algorithms import get_algorithm\n"
+        "class P(Problem):\n"
+        "    def __init__(self):\n"
+        "        super().__init__(n_var=3, n_obj=3, xl=0.0, xu=1.0)\n"
+        "    def _evaluate(self, X, out, *a, **k):\n"
+        "        F = X.copy(); F[X[:, 0] < 0.1, 1] = -np.inf; out['F'] = F\n"
+        f"res = minimize(P(), get_algorithm({name!r}), ('n_gen', 10), seed=1)\n"
+        "F = res.F\n"
+        "dominated = [any(np.all(g <= f) and np.any(g < f) for g in F) for f in F]\n"
+        "assert not any(dominated)\n"
+        # MOPSO's repository admits finite objectives only (documented); the others keep
+        # the -inf points, which are Pareto-optimal here
+        f"assert np.isfinite(F).all() if {name!r} == 'mopso' else np.isneginf(F[:, 1]).any()\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]

@@ -92,8 +92,13 @@ class NonDominatedFronts(NonDominatedSorting):
     index arrays of the fronts in rank order, each in increasing index order, stopping
     once ``n_stop_if_ranked`` points are ranked; ``only_non_dominated_front=True`` returns
     the first front. Any other setting (an ``epsilon``, a ``dominator``, ``return_rank``,
-    ``n_fronts``, extra keywords) goes to pymoo's own ``do``. NaN objectives with three
-    or more objectives raise ValueError (pymoo's sorting crashes the interpreter there).
+    ``n_fronts``, extra keywords) goes to pymoo's own ``do``.
+
+    With three or more objectives, infinite values are first mapped to finite ones in the
+    same order (`_finite_stand_ins`): moocore 0.3.2's ``pareto_rank`` can crash the
+    interpreter (a segmentation fault) on -inf there (on most random 3-objective fronts with
+    a few -inf, on some 4-objective ones with ties), and pymoo's sorting with it. The map
+    keeps every comparison, so the fronts are those of the original values.
     """
 
     def do(
@@ -111,13 +116,8 @@ class NonDominatedFronts(NonDominatedSorting):
                 F, return_rank, only_non_dominated_front, n_stop_if_ranked, n_fronts, **kwargs
             )
         F = np.asarray(F, dtype=float)
-        if F.shape[1] > 2 and np.isnan(F).any():
-            # moocore 0.3.2's pareto_rank crashes the interpreter (segmentation fault) on
-            # NaN with three or more objectives, and pymoo's NonDominatedSorting with it
-            raise ValueError(
-                "F: NaN objective values cannot be sorted with 3 or more objectives "
-                "(moocore's pareto_rank crashes on them); replace them first"
-            )
+        if F.shape[1] >= 3:
+            F = _finite_stand_ins(F)
         ranks = pareto_rank(F)
         if only_non_dominated_front:
             return np.flatnonzero(ranks == 0)
@@ -134,6 +134,34 @@ class NonDominatedFronts(NonDominatedSorting):
             if n_stop_if_ranked is not None and n_ranked >= n_stop_if_ranked:
                 break  # after the front, as pymoo: at least one front is returned
         return fronts
+
+
+def _finite_stand_ins(F: np.ndarray) -> np.ndarray:
+    """F with each column's -inf (+inf) replaced by the next float below (above) its finite
+    values: every <, = and > between two entries of a column is unchanged, so is Pareto
+    dominance. F itself if it has no infinite value.
+
+    Works around moocore 0.3.2, whose ``pareto_rank`` can segfault on -inf with three or
+    more objectives (``tests/test_fast_survival.py`` shows it in a subprocess).
+    """
+    inf = np.isinf(F)
+    if not inf.any():
+        return F
+    F = F.copy()
+    for j in np.flatnonzero(inf.any(axis=0)):
+        col = F[:, j]
+        finite = col[np.isfinite(col)]
+        lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 0.0)
+        with np.errstate(over="ignore"):  # at ±1.8e308 the next float is ±inf: refused below
+            below, above = np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+        if np.isinf(below) or np.isinf(above):
+            raise ValueError(
+                f"F: objective {j} holds infinite values beside finite ones at the limit of "
+                "float64 (±1.8e308), which cannot be ordered by finite stand-ins"
+            )
+        col[col == -np.inf] = below
+        col[col == np.inf] = above
+    return F
 
 
 def randomized_argsort(

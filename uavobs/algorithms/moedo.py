@@ -68,9 +68,9 @@ from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.util.display.multi import MultiObjectiveOutput
-from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_eliminate_duplicates, check_int
+from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts
 from uavobs.algorithms._termination import (
     current_horizon,
     default_termination_for,
@@ -208,7 +208,7 @@ def _first_front(pop: Population) -> Population:
         return pop[[int(np.argmin(pop.get("CV")[:, 0]))]]
     feasible = pop[feas]
     X, F = feasible.get("X").astype(float), feasible.get("F").astype(float)
-    front = NonDominatedSorting().do(F, only_non_dominated_front=True)
+    front = NonDominatedFronts().do(F, only_non_dominated_front=True)
     return feasible[optimum_rows(front, X, F)]
 
 
@@ -271,7 +271,10 @@ class MOEDO(Algorithm):
         self.initialization = Initialization(
             sampling if sampling is not None else FloatRandomSampling(), repair=repair
         )
-        self.survival = RankAndCrowding()
+        # pymoo's rank-and-crowding survival, with the same fronts and crowding computed by
+        # `_survival`'s kernels (fewer numpy calls; no crash on -inf with 3+ objectives)
+        self.survival = RankAndCrowding(crowding_func=CrowdingDistance())
+        self.survival.nds = NonDominatedFronts()
         self.eliminate_duplicates = check_eliminate_duplicates(eliminate_duplicates)
         self.max_iter: int | None = None
         self.memoryless: np.ndarray | None = None

@@ -21,10 +21,10 @@ from pymoo.core.repair import Repair
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.multi import MultiObjectiveOutput
-from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.optimum import filter_optimum
 
 from uavobs._checks import check_int, check_real
+from uavobs.algorithms._survival import NonDominatedFronts
 from uavobs.algorithms._termination import (
     current_horizon,
     default_termination_for,
@@ -213,7 +213,7 @@ def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_c
         cand, G = np.flatnonzero(valid & (CV == CV[valid].min())), F
     else:
         cand, G = np.flatnonzero(valid), np.column_stack([CV, F])
-    front = cand[NonDominatedSorting().do(G[cand], only_non_dominated_front=True)]
+    front = cand[NonDominatedFronts().do(G[cand], only_non_dominated_front=True)]
     # drop duplicates, keeping the newest copy
     rows = np.column_stack([F[front], CV[front]])
     _, first_in_reversed = np.unique(rows[::-1], axis=0, return_index=True)
