@@ -1,4 +1,4 @@
-"""pymoo's survival kernels with the same results and fewer numpy calls, for NCMOWOA.
+"""pymoo's survival kernels with the same results and fewer numpy calls (NCMOWOA, MOEDO, MOPSO).
 
 NCMOWOA's planner runs rank-and-crowding twice per generation, 31 generations per step and
 300 steps per paper loop, on archives of at most 100 points: there the time goes to numpy
@@ -17,8 +17,10 @@ and Python call overhead, not to arithmetic. Measured on the AMD EPYC host of
 - `randomized_argsort`, pymoo's ``randomized_argsort(method="numpy")`` without its
   random-state decorator: 11 µs against 19 µs for 50 values.
 
-Each gives pymoo's answer bit for bit (the same values, the same fronts in the same order,
-the same random draws), so a run is the same with either; ``tests/test_fast_survival.py``
+Each gives pymoo's answer bit for bit wherever pymoo gives one (the same values, the same
+fronts in the same order, the same random draws), so a run is the same with either; where
+pymoo's sorting crashes (moocore on -inf with 3+ objectives) `NonDominatedFronts` still
+gives the true fronts; ``tests/test_fast_survival.py``
 compares them with pymoo's on fronts with ties, copies, constant columns, infinities and
 NaN. Together they take the planner's step from 48.3 to 42.0 ms there (the algorithm's
 part from 25.6 to 19.3 ms; medians of three runs that alternate the two versions on the
