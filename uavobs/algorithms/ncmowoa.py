@@ -445,7 +445,8 @@ class NCMOWOA(Algorithm):
     callbacks, seeds and ``dill`` checkpoints, on any continuous pymoo problem. Its steps
     are this module's array functions; `ncmowoa_arrays` runs the same steps without pymoo's
     Population objects and gives the same result for the same seed. ``survival`` is the
-    ``RankAndCrowding`` whose ``nds`` and ``crowding_func`` NCESS uses.
+    ``RankAndCrowding`` whose ``nds`` and ``crowding_func`` NCESS uses (pymoo's fronts and
+    crowding, computed by the kernels of `uavobs.algorithms._survival`).
 
     The result (``opt``, hence ``res.X``/``res.F``) is the first front of the final archive
     (SPEC §6 step 3) with each distinct decision vector once (`optimum_rows`; one best with
@@ -513,7 +514,8 @@ class NCMOWOA(Algorithm):
                 collapses the swarm onto one infeasible point and ends with no feasible
                 solution in all 11 runs, "front" in 7 of 11, hence the default.
             crowding_func: crowding metric for NCESS and the leader (pymoo name, eq. 38 is
-                the NSGA-II distance "cd").
+                the NSGA-II distance "cd", computed by `_survival.CrowdingDistance`, the
+                same values as pymoo's with fewer numpy calls).
             eliminate_duplicates: [I-8] the paper's NCESS keeps the best N of the 2N
                 merged whales and says nothing of copies. False (default, the paper's
                 reading): copies compete like any whale. True: only one copy of each
