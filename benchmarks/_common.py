@@ -71,5 +71,7 @@ def write_result(name: str, lines: Sequence[str], command: str | None = None) ->
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / name
     head = ["# " + ln for ln in machine_lines(command)]
-    path.write_text("\n".join([*head, *lines]) + "\n", encoding="utf-8")
+    tmp = path.with_name(path.name + ".tmp")  # written whole, then renamed: never half written
+    tmp.write_text("\n".join([*head, *lines]) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
     return path

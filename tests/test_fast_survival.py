@@ -234,3 +234,17 @@ def test_our_algorithms_run_on_minus_inf_with_three_objectives(name):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
+def test_bench_survival_script_runs_and_restores_the_kernels():
+    from conftest import load_benchmark
+
+    import uavobs.algorithms.ncmowoa as ncm
+
+    before = (ncm.crowding_function, ncm.NonDominatedFronts, ncm.randomized_argsort)
+    for mod in load_benchmark("bench_survival"):
+        kernels = mod.kernel_lines(1)  # asserts each pair agrees
+        assert len(kernels) == 5 and all("pymoo" in ln and "ours" in ln for ln in kernels[1:])
+        step = mod.step_lines(2, 1)  # asserts both kernel sets give the same runs
+        assert "same results: True" in step[0] and "ms" in step[1]
+    assert (ncm.crowding_function, ncm.NonDominatedFronts, ncm.randomized_argsort) == before

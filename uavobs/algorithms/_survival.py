@@ -2,29 +2,30 @@
 
 NCMOWOA's planner runs rank-and-crowding twice per generation, 31 generations per step and
 300 steps per paper loop, on archives of at most 100 points: there the time goes to numpy
-and Python call overhead, not to arithmetic. Measured on the AMD EPYC host of
-``benchmarks/results/loop.txt``:
+and Python call overhead, not to arithmetic.
 
 - `CrowdingDistance`, pymoo's "cd" crowding (``calc_crowding_distance``). pymoo sorts the
   front's columns and maps them back with 2-D fancy indexing (``F[I, np.arange(n_obj)]``,
-  ``dist[J, np.arange(n_obj)]``), whose cost grows quickly with the front: 75 µs for 51
-  points and 150 µs for 100 points of a two-objective front, 61 calls per planner step.
-  Here each objective is one contiguous row, gathered and scattered through flat indices:
-  50 µs at either size.
+  ``dist[J, np.arange(n_obj)]``); here each objective is one contiguous row, gathered and
+  scattered through flat indices.
 - `NonDominatedFronts`, pymoo's ``NonDominatedSorting`` (the default method, moocore's
   ``pareto_rank``) without the copy, the ``ranks.max()`` and the generic keyword handling
-  it pays per call: 17 µs against 30 µs for the fronts of 95 points.
+  it pays per call.
 - `randomized_argsort`, pymoo's ``randomized_argsort(method="numpy")`` without its
-  random-state decorator: 11 µs against 19 µs for 50 values.
+  random-state decorator.
 
 Each gives pymoo's answer bit for bit wherever pymoo gives one (the same values, the same
 fronts in the same order, the same random draws), so a run is the same with either; where
 pymoo's sorting crashes (moocore on -inf with 3+ objectives) `NonDominatedFronts` still
-gives the true fronts; ``tests/test_fast_survival.py``
-compares them with pymoo's on fronts with ties, copies, constant columns, infinities and
-NaN. Together they take the planner's step from 48.3 to 42.0 ms there (the algorithm's
-part from 25.6 to 19.3 ms; medians of three runs that alternate the two versions on the
-first 40 steps of the paper loop, with the same results).
+gives the true fronts; ``tests/test_fast_survival.py`` compares them with pymoo's on
+fronts with ties, copies, constant columns, infinities and NaN.
+
+``python benchmarks/bench_survival.py --write`` (``benchmarks/results/survival.txt``)
+times them against pymoo's in one process: on an AMD EPYC host, 55 against 147 µs (51
+points) and 51 against 148 µs (100 points) for the crowding distance, 34 against 37 µs for
+the fronts of 95 points, 6.6 against 10.3 µs for the argsort of 50 values; the planner's
+step (first 40 steps of the paper loop, alternating per step) 44.3 against 50.9 ms, its
+algorithm's part 19.7 against 26.3 ms, with the same results.
 """
 
 from __future__ import annotations
