@@ -1,4 +1,4 @@
-"""`CrowdingDistance` gives pymoo's "cd" crowding distance bit for bit."""
+"""The survival kernels of `uavobs.algorithms._survival` give pymoo's answers bit for bit."""
 
 from __future__ import annotations
 
