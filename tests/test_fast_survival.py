@@ -153,6 +153,8 @@ def test_fronts_with_infinite_objectives_are_the_true_fronts(m):
         for r, front in enumerate(fronts):
             ranks[front] = r
         np.testing.assert_array_equal(ranks, _brute_force_ranks(F))
+        # the settings handed to pymoo's own do (return_rank) get the same stand-ins
+        np.testing.assert_array_equal(NonDominatedFronts().do(F, return_rank=True)[1], ranks)
     # NaN beside infinities (the fronts on which pymoo's sorting crashed): sorted, no crash
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)

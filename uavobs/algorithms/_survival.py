@@ -97,10 +97,11 @@ class NonDominatedFronts(NonDominatedSorting):
     the first front. Any other setting (an ``epsilon``, a ``dominator``, ``return_rank``,
     ``n_fronts``, extra keywords) goes to pymoo's own ``do``.
 
-    With three or more objectives, infinite values are first mapped to finite ones in the
-    same order (`_finite_stand_ins`): moocore 0.3.2's ``pareto_rank`` can crash the
-    interpreter (a segmentation fault) on -inf there (on most random 3-objective fronts with
-    a few -inf, on some 4-objective ones with ties), and pymoo's sorting with it. The map
+    With three or more objectives (and no ``dominator``), infinite values are first mapped
+    to finite ones in the same order (`_finite_stand_ins`), on pymoo's path as well:
+    moocore 0.3.2's ``pareto_rank`` can crash the interpreter (a segmentation fault) on
+    -inf there (on most random 3-objective fronts with a few -inf, on some 4-objective ones
+    with ties), and pymoo's sorting with it. The map
     keeps every comparison, so the fronts are those of the original values.
     """
 
@@ -113,14 +114,14 @@ class NonDominatedFronts(NonDominatedSorting):
         n_fronts: int | None = None,
         **kwargs: Any,
     ) -> Any:
+        F = np.asarray(F, dtype=float)
+        if self.dominator is None and F.ndim == 2 and F.shape[1] >= 3:
+            F = _finite_stand_ins(F)  # every call that reaches moocore, pymoo's path too
         generic = self.epsilon is not None or self.dominator is not None
         if generic or return_rank or n_fronts is not None or kwargs or len(F) == 0:
             return super().do(
                 F, return_rank, only_non_dominated_front, n_stop_if_ranked, n_fronts, **kwargs
             )
-        F = np.asarray(F, dtype=float)
-        if F.shape[1] >= 3:
-            F = _finite_stand_ins(F)
         ranks = pareto_rank(F)
         if only_non_dominated_front:
             return np.flatnonzero(ranks == 0)
