@@ -21,11 +21,13 @@ gives the true fronts; ``tests/test_fast_survival.py`` compares them with pymoo'
 fronts with ties, copies, constant columns, infinities and NaN.
 
 ``python benchmarks/bench_survival.py --write`` (``benchmarks/results/survival.txt``)
-times them against pymoo's in one process: on an AMD EPYC host, 55 against 147 µs (51
-points) and 51 against 148 µs (100 points) for the crowding distance, 34 against 37 µs for
-the fronts of 95 points, 6.6 against 10.3 µs for the argsort of 50 values; the planner's
-step (first 40 steps of the paper loop, alternating per step) 44.3 against 50.9 ms, its
-algorithm's part 19.7 against 26.3 ms, with the same results.
+times them against pymoo's in one process: on an AMD EPYC host, 49 against 128 µs (51
+points) and 32 against 126 µs (100 points) for the crowding distance, 40 against 45 µs for
+the fronts of 95 points, 13.5 against 23.1 µs for the argsort of 50 values; the planner's
+step (first 40 steps of the paper loop, alternating per step) 27.6 against 31.7 ms, its
+algorithm's part 12.7 against 16.8 ms, with the same results. The absolute times move with
+the host (an earlier run gave 44.3 against 50.9 ms per step); the step ratio stayed at
+0.86-0.87.
 """
 
 from __future__ import annotations
