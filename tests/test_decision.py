@@ -116,6 +116,18 @@ def test_constant_column_gets_zero_weight():
     np.testing.assert_allclose(critic_weights(np.array([[0.0, 1.0], [1.0, 1.0]])), [1.0, 0.0])
 
 
+def test_constant_column_pick_equals_the_equal_weight_pick_with_two_objectives():
+    # the docstring's claim: with two objectives, weight 0 on a constant column and equal
+    # weights give the same closeness, hence the same pick
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        F = np.column_stack([rng.random(7), np.full(7, rng.normal())])[:, rng.permutation(2)]
+        w = critic_weights(F)
+        c = topsis_closeness(F, w)
+        np.testing.assert_allclose(c, topsis_closeness(F, [0.5, 0.5]), rtol=1e-12)
+        assert TopsisCritic().do(F) == int(np.argmax(c))
+
+
 def test_all_points_identical():
     F = np.tile([[2.0, 5.0, -1.0]], (6, 1))
     index, w, c = TopsisCritic().do(F, return_details=True)

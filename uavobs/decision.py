@@ -14,6 +14,13 @@ Degenerate fronts have defined answers, never NaN:
   all columns perfectly positively correlated): equal weights;
 * a point with ``d+ + d- = 0`` (the weighted front collapses to one point): closeness 0.5;
 * ties in closeness (within ``TIE_ATOL``): the lowest index wins.
+
+SPEC section 7 names "equal weights" as the degenerate answer; it is read as the answer
+when no column has any contrast (the cases above that say so). A constant column beside
+varying ones takes CRITIC's own limit (``sigma_j = 0``, so ``C_j = 0``) rather than
+making every weight equal: with two objectives the pick is the same either way (a constant
+column adds nothing to ``d+`` or ``d-``, and the closeness does not change when the one
+remaining weight is scaled); with three or more it keeps the contrast weights of the others.
 """
 
 from __future__ import annotations

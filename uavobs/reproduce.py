@@ -49,6 +49,9 @@ PAPER_TABLE5 = {  # NCMOWOA, MOPSOA, NSGA-II, MOEDOA, NSGA-III
     "gd_paper_x100": (3.99, 5.87, 4.89, 6.53, 5.07),
     "igd_paper_x100": (5.27, 7.55, 7.52, 8.62, 6.90),
 }
+#: the hypervolume's reference point in the reference-normalised objectives (recorded in
+#: every front_quality row and named in the report)
+HV_REF_POINT = (1.1, 1.1)
 
 PLANNERS: dict[str, dict[str, Any]] = {
     "moo1_ncmowoa": {"kind": "pareto", "algorithm": "ncmowoa", "objective": "mmd"},
@@ -197,7 +200,9 @@ def front_quality(
 
     For each step k: the step problem under the reference run's common random numbers, its
     exhaustive-grid reference front (``grid_n`` x ``grid_n`` plus a ``refine`` pass), then
-    each algorithm with ``alg_seeds`` seeds; its result (feasible first front) is scored.
+    each algorithm with ``alg_seeds`` seeds; its result (feasible first front) is scored:
+    the paper's GD/IGD and pymoo's GD, IGD and HV on the reference-normalised objectives,
+    the HV's reference point (``HV_REF_POINT``) in the columns ``hv_ref_f1``/``hv_ref_f2``.
     """
     from uavobs.metrics import grid_reference_front, pymoo_indicators, reference_scale
     from uavobs.planners import ParetoPlanner
@@ -231,18 +236,26 @@ def front_quality(
                     # a one-point reference front (no conflict at this step) is
                     # normalised by each objective's range over the feasible grid
                     scale = reference_scale(info)
-                    ind = pymoo_indicators(F, Fref, hv_ref_point=np.array([1.1, 1.1]), scale=scale)
+                    ind = pymoo_indicators(F, Fref, hv_ref_point=HV_REF_POINT, scale=scale)
                     row.update(
                         gd_paper=ind["gd_paper"],
                         igd_paper=ind["igd_paper"],
+                        gd_pymoo=ind["gd_pymoo"],
                         igd_pymoo=ind["igd_pymoo"],
                         hv=ind["hv"],
                         n_front=len(F),
                     )
                 else:
                     row.update(
-                        gd_paper=np.nan, igd_paper=np.nan, igd_pymoo=np.nan, hv=np.nan, n_front=0
+                        gd_paper=np.nan,
+                        igd_paper=np.nan,
+                        gd_pymoo=np.nan,
+                        igd_pymoo=np.nan,
+                        hv=np.nan,
+                        n_front=0,
                     )
+                # the hypervolume's reference point, in the normalised objectives
+                row.update(hv_ref_f1=HV_REF_POINT[0], hv_ref_f2=HV_REF_POINT[1])
                 rows.append(row)
         if progress is not None:
             progress(f"front quality: step {k} done")
@@ -448,7 +461,7 @@ def reproduce(
         "shared by every planner, so comparisons are paired)  ",
         "ITAE = sum_k t_k |e_k| dt with t_k = k dt over the 301 states (J-hat: t_k = "
         "(k+1) dt), reported / 1e3 like the paper; bias in degrees (the paper gives no "
-        "unit; radians = degrees x 0.01745).",
+        "unit), with a row in radians after each.",
         "",
     ]
     claims: list[str] = []
@@ -484,6 +497,14 @@ def reproduce(
             f"{sa['median'] / 1e3:.3f} vs {sb['median'] / 1e3:.3f}, MOO1 - MOO2 "
             f"{_pair_text(c, 1e3)} -> **{_verdict(c['shift'], c['p'])}**."
         )
+    # SPEC section 9: the paper gives the bias error no unit; the rows above are in degrees
+    a = [_metric(r, "itae_bias_rad") for r in by["moo1_ncmowoa"]]
+    b = [_metric(r, "itae_bias_rad") for r in by["moo2_ncmowoa"]]
+    sa, sb = mc_stats(a), mc_stats(b)
+    lines.append(
+        f"| itae_bias [rad] | — | — | {_fmt_stats(sa, 1e3, 5)} | {_fmt_stats(sb, 1e3, 5)} "
+        f"| {paired_test(a, b):.3g} |"
+    )
     moo3 = by["moo3_ncmowoa"]
     lines += [
         "",
@@ -526,7 +547,7 @@ def reproduce(
         f"exhaustive-grid reference front ({grid_n} x {grid_n} + 11 x 11 refinement "
         f"around each front point; reference size median "
         f"{int(np.median([r['n_ref'] for r in fq]))} points). pymoo's mean-distance "
-        "IGD is given as well.",
+        "GD and IGD and the hypervolume (larger is better) are given as well.",
         "",
         "| metric | " + " | ".join(f"{a} (paper / ours)" for a in PAPER_ALGOS) + " |",
         "|---|" + "---|" * len(PAPER_ALGOS),
@@ -549,14 +570,26 @@ def reproduce(
                 {"metric": key, "algorithm": alg, "paper": pv, **{k: v for k, v in st.items()}}
             )
         lines.append(f"| {key} | " + " | ".join(cells_txt) + " |")
-    igd_py = {a: _finite_stats(fq_values(a, "igd_pymoo")) for a in PAPER_ALGOS}
-    lines.append(
-        "| igd_pymoo (normalised) | "
-        + " | ".join(
-            f"— / {igd_py[a]['mean']:.4f} (med {igd_py[a]['median']:.4f})" for a in PAPER_ALGOS
+        if key == "itae_bias":
+            rad = [
+                _fmt_stats(mc_stats([_metric(r, "itae_bias_rad") for r in alg_runs[a]]), 1e3, 5)
+                for a in PAPER_ALGOS
+            ]
+            lines.append("| itae_bias [rad] | " + " | ".join(f"— / {t}" for t in rad) + " |")
+    hv_label = f"hv (normalised, reference point ({HV_REF_POINT[0]}, {HV_REF_POINT[1]}))"
+    for key, label in (
+        ("gd_pymoo", "gd_pymoo (normalised)"),
+        ("igd_pymoo", "igd_pymoo (normalised)"),
+        ("hv", hv_label),
+    ):
+        st_py = {a: _finite_stats(fq_values(a, key)) for a in PAPER_ALGOS}
+        lines.append(
+            f"| {label} | "
+            + " | ".join(
+                f"— / {st_py[a]['mean']:.4f} (med {st_py[a]['median']:.4f})" for a in PAPER_ALGOS
+            )
+            + " |"
         )
-        + " |"
-    )
     times = {a: np.median([r["time_s"] for r in fq if r["algorithm"] == a]) for a in PAPER_ALGOS}
     step_t = {a: np.median(np.concatenate([r.step_time for r in alg_runs[a]])) for a in PAPER_ALGOS}
     lines.append(
