@@ -69,8 +69,8 @@ def _nsga3(pop_size: int, **kw: Any) -> Algorithm:
 
     from uavobs.algorithms._nsga3 import RegistryNSGA3, reference_directions
 
-    # Table 4's 50 directions, but never more than the population (pymoo prints a warning
-    # for pop_size < number of directions)
+    # 50 Das-Dennis directions (the project's choice: the paper's Table 4 names none), but
+    # never more than the population (pymoo warns for pop_size < number of directions)
     n_dirs = check_int("n_ref_dirs", kw.pop("n_ref_dirs", min(50, pop_size)), 2)
     n_obj = kw.pop("n_obj", None)
     kw.setdefault("mutation", PM(prob=1.0, prob_var=0.1, eta=20))  # Table 4: mutation 0.1
