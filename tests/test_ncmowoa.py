@@ -418,6 +418,49 @@ def test_ask_and_tell_equals_minimize():
     np.testing.assert_array_equal(res.F, reference.F)
 
 
+def _injection_case():
+    problem = get_problem("zdt1", n_var=4)
+    x_star = np.array([0.3, 0.0, 0.0, 0.0])  # Pareto-optimal
+    return problem, x_star, problem.evaluate(x_star[None])[0]
+
+
+def _keeps_injected(res, x_star, f_star):
+    assert any(np.array_equal(x, x_star) for x in np.atleast_2d(res.X))
+    # nothing reported as optimal is dominated by the injected solution
+    assert not any(np.all(f_star <= f) and np.any(f_star < f) for f in res.F)
+
+
+@pytest.mark.parametrize("seed", [1, 5])
+def test_a_solution_a_callback_sets_on_the_population_is_used(seed):
+    # a callback giving an individual of algorithm.pop new values in place (as pymoo users
+    # inject known solutions) must be seen by the next generation, as NSGA-II sees it; the
+    # archive cache once kept the old values (seed 5 lost the solution, seed 1 kept it in
+    # res.pop but not in res.X)
+    problem, x_star, f_star = _injection_case()
+
+    def inject(algorithm):
+        if algorithm.n_gen == 3:
+            algorithm.pop[0].set("X", x_star.copy())
+            algorithm.pop[0].set("F", f_star.copy())
+
+    res = minimize(problem, NCMOWOA(pop_size=10), ("n_gen", 4), seed=seed, callback=inject)
+    _keeps_injected(res, x_star, f_star)
+
+
+def test_a_solution_set_between_tell_and_ask_is_used():
+    problem, x_star, f_star = _injection_case()
+    alg = NCMOWOA(pop_size=10)
+    alg.setup(problem, termination=("n_gen", 4), seed=5)
+    while alg.has_next():
+        if alg.n_gen == 4:
+            alg.pop[0].set("X", x_star.copy())
+            alg.pop[0].set("F", f_star.copy())
+        pop = alg.ask()
+        alg.evaluator.eval(problem, pop)
+        alg.tell(infills=pop)
+    _keeps_injected(alg.result(), x_star, f_star)
+
+
 def test_history_and_callback_each_generation(capsys):
     calls = []
     res = small_run(2, save_history=True, callback=lambda alg: calls.append(alg.n_gen))

@@ -26,6 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.callback import Callback
 from pymoo.core.individual import Individual
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
@@ -575,6 +576,8 @@ class NCMOWOA(Algorithm):
         # the WOA coefficient used for the latest infill (for inspection)
         self.a: float | None = None
         self._cache: tuple[Any, ...] | None = None
+        # True while pymoo's own loop (`next`) runs ask -> evaluate -> tell
+        self._in_next = False
 
     # ------------------------------------------------------------------------------------
     # pymoo hooks
@@ -607,8 +610,21 @@ class NCMOWOA(Algorithm):
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         self.pop = infills
 
+    def next(self) -> None:
+        # inside pymoo's loop only a user callback runs between one tell and the next ask;
+        # `_archive` checks its cache against the individuals only where a user can have
+        # changed them
+        self._in_next = True
+        try:
+            super().next()
+        finally:
+            self._in_next = False
+
     def _infill(self) -> Population:
-        X, _, _, _, _, leader = self._archive()
+        # a user between tell and ask, or a callback after the last tell, may have set new
+        # values on the individuals of ``self.pop``
+        check = not self._in_next or type(self.callback) is not Callback
+        X, _, _, _, _, leader = self._archive(check)
         n, d = X.shape
         # generation 1 is the initial population, so the first WOA iteration is t = 0
         self.a = a_schedule(self.n_iter - 2, self._horizon(n))
@@ -624,7 +640,7 @@ class NCMOWOA(Algorithm):
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         if infills is None:
             raise ValueError("NCMOWOA.tell needs the evaluated infills: tell(infills=pop)")
-        X0, F0, cv0, feas0 = self._archive()[:4]
+        X0, F0, cv0, feas0 = self._archive(not self._in_next)[:4]
         X1, F1, cv1, feas1 = population_arrays(infills)
         merged = Population.merge(self.pop, infills)
         X = np.concatenate([X0, X1])
@@ -641,7 +657,7 @@ class NCMOWOA(Algorithm):
     def _set_optimum(self) -> None:
         # the first front of the feasible members (rank 0), each distinct solution once,
         # else the least infeasible one
-        X, F, _, _, opt, _ = self._archive()
+        X, F, _, _, opt, _ = self._archive(check=False)
         self.opt = self.pop[optimum_rows(opt, X, F)]
 
     @property
@@ -692,15 +708,22 @@ class NCMOWOA(Algorithm):
                 ind.set("crowding", cd[j])
         return idx
 
-    def _archive(self) -> tuple[np.ndarray, ...]:
+    def _archive(self, check: bool = True) -> tuple[np.ndarray, ...]:
         """Return (X, F, CV, feasible, optimum indices, leader X*) of ``self.pop``.
 
-        Cached per population object: assigning a new ``self.pop`` (e.g. a user between
-        ask and tell) makes it re-read the individuals.
+        Cached per population object: assigning a new ``self.pop`` makes it re-read the
+        individuals, and so does (with ``check``) giving an individual of ``self.pop`` a new
+        X, F, G or H (``ind.set("F", ...)``, as a callback injecting a solution does). A
+        change made inside one of those arrays in place (``ind.F[0] = ...``) is not seen.
         """
-        if self._cache is None or self._cache[0] is not self.pop:
+        cache = self._cache
+        if (
+            cache is None
+            or cache[0] is not self.pop
+            or (check and not _same_values(self.pop, cache[7]))
+        ):
             self._rank(self.pop, *population_arrays(self.pop))
-        return self._cache[1:]
+        return self._cache[1:7]
 
     def _rank(
         self, pop: Population, X: np.ndarray, F: np.ndarray, cv: np.ndarray, feas: np.ndarray
@@ -717,7 +740,23 @@ class NCMOWOA(Algorithm):
             self.leader_feasibility_first,
             self.infeasible_leader,
         )
-        self._cache = (pop, X, F, cv, feas, opt, leader)
+        self._cache = (pop, X, F, cv, feas, opt, leader, _value_refs(pop))
+
+
+def _value_refs(pop: Population) -> list[tuple[Any, Any, Any, Any]]:
+    """The X, F, G and H objects each individual of ``pop`` holds (kept, so that no id is
+    reused while the cache lives)."""
+    return [(ind.X, ind.F, ind.G, ind.H) for ind in pop]
+
+
+def _same_values(pop: Population, refs: list[tuple[Any, Any, Any, Any]]) -> bool:
+    """Whether every individual of ``pop`` still holds the very arrays of ``refs``."""
+    if len(pop) != len(refs):
+        return False
+    return all(
+        ind.X is r[0] and ind.F is r[1] and ind.G is r[2] and ind.H is r[3]
+        for ind, r in zip(pop, refs, strict=True)
+    )
 
 
 def population_arrays(pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
