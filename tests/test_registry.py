@@ -32,6 +32,41 @@ def test_bad_names():
 
 
 @pytest.mark.parametrize("name", sorted(ALGORITHMS))
+def test_a_termination_override_is_kept(name):
+    # pymoo's NSGA2 constructor (so NSGA3 and MOPSO_CD too) replaces a termination given to
+    # it by its default; the registry keeps the user's (it once ran nsga2 for 1000
+    # generations here)
+    from pymoo.problems import get_problem
+
+    problem = get_problem("zdt1", n_var=4)
+    res = minimize(problem, get_algorithm(name, pop_size=12, termination=("n_gen", 4)), seed=1)
+    assert res.algorithm.n_gen - 1 == 4
+    # the same run as the termination given to minimize
+    same = minimize(problem, get_algorithm(name, pop_size=12), ("n_gen", 4), seed=1)
+    assert res.algorithm.evaluator.n_eval == same.algorithm.evaluator.n_eval
+    np.testing.assert_array_equal(res.F, same.F)
+
+
+@pytest.mark.parametrize("name", ["nsga2", "nsga3", "mopso_cd", "ncmowoa"])
+@pytest.mark.parametrize("key, value", [("eliminate_duplicates", "false"), ("verbose", 1)])
+def test_boolean_options_of_pymoo_algorithms_are_checked_too(name, key, value):
+    if key == "eliminate_duplicates" and name == "mopso_cd":
+        pytest.skip("MOPSO_CD takes no eliminate_duplicates")
+    with pytest.raises(ValueError, match=f"{key}: must be true or false"):
+        get_algorithm(name, **{key: value})
+
+
+def test_nsga3_with_fewer_directions_than_objectives_is_a_clear_error():
+    from pymoo.problems import get_problem
+
+    problem = get_problem("dtlz2", n_var=9, n_obj=5)
+    with pytest.raises(ValueError, match=r"n_ref_dirs: .* objectives \(5\), got 4"):
+        minimize(problem, get_algorithm("nsga3", pop_size=4), ("n_gen", 2), seed=1)
+    res = minimize(problem, get_algorithm("nsga3", pop_size=5), ("n_gen", 2), seed=1)
+    assert res.F.shape[1] == 5
+
+
+@pytest.mark.parametrize("name", sorted(ALGORITHMS))
 @pytest.mark.parametrize("objective", ["mmd", "separation"])
 def test_every_algorithm_solves_a_step_problem(scenario, name, objective):
     pr = StepProblem(

@@ -44,6 +44,13 @@ class RegistryNSGA3(NSGA3):
         super().__init__(ref_dirs=reference_directions(2, self.n_ref_dirs), **kwargs)
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
+        if self.n_ref_dirs < problem.n_obj:
+            # pymoo's energy directions fail deep inside for fewer directions than objectives
+            raise ValueError(
+                f"n_ref_dirs: NSGA-III needs at least as many reference directions as "
+                f"objectives ({problem.n_obj}), got {self.n_ref_dirs} (the registry's default "
+                "is min(50, pop_size))"
+            )
         if self.ref_dirs.shape[1] != problem.n_obj:
             self.ref_dirs = reference_directions(problem.n_obj, self.n_ref_dirs)
             self.survival = ReferenceDirectionSurvival(self.ref_dirs)

@@ -132,6 +132,11 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
 
     Names: ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd. Use it with
     ``minimize(problem, get_algorithm("ncmowoa"), default_termination(), seed=1)``.
+    ``pop_size`` must be at least 4 here (as a Scenario's population; the classes
+    themselves take smaller ones). An override ``termination=`` is kept by every name
+    (pymoo's NSGA2 constructor would replace it by its default), and ``minimize``'s own
+    termination argument, if given, still wins. Unknown options and non-boolean values
+    of boolean options are a ValueError.
     """
     if not isinstance(name, str) or name.lower() not in ALGORITHMS:
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
@@ -139,7 +144,13 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     name = name.lower()
     if overrides:
         _check_overrides(name, overrides)
-    return ALGORITHMS[name](int(pop_size), **overrides)
+    termination = overrides.pop("termination", None)
+    algo = ALGORITHMS[name](int(pop_size), **overrides)
+    if termination is not None:
+        # pymoo's NSGA2 (and so NSGA3 and MOPSO_CD) overwrite a termination given to the
+        # constructor with their default one; ``setup`` reads it from here
+        algo.termination = termination
+    return algo
 
 
 #: options the registry's own builders take besides the constructors' parameters
@@ -166,8 +177,8 @@ def _parameters(name: str) -> dict[str, tuple[Any, bool]]:
 
 def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
     """ValueError naming an option ``name``'s constructor does not take, or a non-boolean
-    value for a boolean option of our algorithms (``eliminate_duplicates`` may also be one of
-    pymoo's duplicate-elimination objects, which the constructors check)."""
+    value for a boolean option (``eliminate_duplicates`` may also be one of pymoo's
+    duplicate-elimination objects)."""
     from pymoo.core.duplicate import DuplicateElimination
 
     params = _parameters(name)
@@ -178,10 +189,13 @@ def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
             f"{', '.join(sorted(params))}"
         )
     for key, value in overrides.items():
-        default, ours = params[key]
-        if isinstance(value, DuplicateElimination) and key == "eliminate_duplicates":
-            continue
-        if ours and isinstance(default, bool) and not isinstance(value, bool | np.bool_):
+        default, _ = params[key]
+        if key == "eliminate_duplicates":
+            if not isinstance(value, bool | np.bool_ | DuplicateElimination):
+                raise ValueError(
+                    f"{key}: must be true or false (or a pymoo DuplicateElimination), got {value!r}"
+                )
+        elif isinstance(default, bool) and not isinstance(value, bool | np.bool_):
             raise ValueError(f"{key}: must be true or false, got {value!r}")
 
 
