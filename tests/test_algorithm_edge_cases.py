@@ -303,6 +303,21 @@ def test_mopso_flies_pop_size_particles_from_a_larger_sampling():
     assert res.algorithm.evaluator.n_eval == 25 + 10 * 23
 
 
+def test_mopso_fills_a_smaller_sampling_up_to_pop_size():
+    # it once flew a swarm of the sampling's 4 rows for the whole run, where NSGA-II,
+    # NCMOWOA and MOEDO grow to pop_size
+    problem = get_problem("zdt1", n_var=5)
+    sampling = np.random.default_rng(0).random((4, 5))
+    res = minimize(problem, MOPSO(pop_size=10, sampling=sampling), ("n_gen", 4), seed=1)
+    assert len(res.pop) == 10 and res.algorithm.evaluator.n_eval == 40
+    algo = MOPSO(pop_size=10, sampling=sampling)
+    algo.setup(problem, termination=("n_gen", 4), seed=1)
+    pop = algo.ask()
+    np.testing.assert_array_equal(pop.get("X")[:4], sampling)  # the given rows come first
+    X = pop.get("X")[4:]
+    assert X.shape == (6, 5) and np.all((X >= problem.xl) & (X <= problem.xu))
+
+
 def test_missing_horizon_message_names_pymoos_default_termination():
     for cls in OURS:
         with pytest.raises(ValueError, match="pymoo's default"):

@@ -169,6 +169,33 @@ def test_ask_and_tell_equals_minimize():
 
 
 @pytest.mark.parametrize("variant", ["paper", "matlab"])
+@pytest.mark.parametrize("extra", [5, -5])
+def test_telling_another_number_of_infills_than_asked_is_a_clear_error(variant, extra):
+    # each offspring becomes its slot's memoryless row: 20 infills for 10 slots were once
+    # accepted and broke the next ask with a numpy broadcast error
+    from pymoo.core.population import Population
+
+    p = get_problem("zdt1", n_var=4)
+    alg = MOEDO(pop_size=10, variant=variant)
+    alg.setup(p, termination=("n_gen", 5), seed=1)
+    pop = alg.ask()
+    alg.evaluator.eval(p, pop)
+    alg.tell(infills=pop)
+    pop = alg.ask()
+    if extra > 0:
+        more = Population.new("X", np.random.default_rng(0).random((extra, 4)))
+        pop = Population.merge(pop, more)
+    else:
+        pop = pop[:extra]
+    alg.evaluator.eval(p, pop)
+    with pytest.raises(
+        ValueError,
+        match=f"infills must be the 10 solutions ask\\(\\) gave, each evaluated, got {10 + extra}",
+    ):
+        alg.tell(infills=pop)
+
+
+@pytest.mark.parametrize("variant", ["paper", "matlab"])
 def test_results_within_bounds_and_first_front(variant):
     p = get_problem("zdt3")
     res = minimize(p, MOEDO(variant=variant), ("n_gen", 30), seed=2)

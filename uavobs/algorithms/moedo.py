@@ -366,11 +366,20 @@ class MOEDO(Algorithm):
         off = Population.new(X=V)
         if self.repair is not None:
             off = self.repair(self.problem, off, random_state=self.random_state)
+        self._n_asked = len(off)
         return off
 
     def _advance(self, infills=None, **kwargs) -> None:
         if infills is None:
             raise ValueError("MOEDO uses ask-and-tell: tell() needs the evaluated infills")
+        n_asked = getattr(self, "_n_asked", None)
+        if n_asked is not None and len(infills) != n_asked:
+            # each offspring is the next memoryless row of its slot: another count would
+            # break the next move (a broadcast error one ask later)
+            raise ValueError(
+                f"MOEDO.tell: infills must be the {n_asked} solutions ask() gave, each "
+                f"evaluated, got {len(infills)}"
+            )
         self.memoryless = infills.get("X").astype(float)
         if self.variant == "paper":
             n_pop = len(self.pop)

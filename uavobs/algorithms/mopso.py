@@ -360,7 +360,10 @@ class MOPSO(Algorithm):
     position beats an infeasible one, the smaller CV wins between infeasible ones).
 
     Initialisation as in the paper: positions from ``sampling`` (uniform in the bounds),
-    velocities 0, pbest = initial positions, repository = their non-dominated set. No
+    velocities 0, pbest = initial positions, repository = their non-dominated set. A
+    sampling array or Population with more rows than ``pop_size`` flies its first
+    ``pop_size`` rows (all of them may enter the repository); one with fewer is filled up to
+    ``pop_size`` particles uniform in the bounds, drawn from the algorithm's generator. No
     evaluation happens outside pymoo's infill/advance cycle, and the termination is never
     set here except as a default when ``n_iter`` is given without one.
 
@@ -492,9 +495,18 @@ class MOPSO(Algorithm):
         )
 
     def _initialize_infill(self) -> Population:
-        return self.initialization.do(
+        pop = self.initialization.do(
             self.problem, self.pop_size, algorithm=self, random_state=self.random_state
         )
+        n_short = self.pop_size - len(pop)
+        if n_short > 0:
+            # a sampling array or Population with fewer rows than pop_size: the swarm is
+            # filled up with particles uniform in the bounds (the default sampling's draw)
+            extra = FloatRandomSampling()(self.problem, n_short, random_state=self.random_state)
+            if self.repair is not None:
+                extra = self.repair(self.problem, extra, random_state=self.random_state)
+            pop = Population.merge(pop, extra)
+        return pop
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         if infills is None:
