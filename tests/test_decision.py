@@ -128,6 +128,46 @@ def test_constant_column_pick_equals_the_equal_weight_pick_with_two_objectives()
         assert TopsisCritic().do(F) == int(np.argmax(c))
 
 
+def test_a_column_constant_up_to_rounding_counts_as_constant():
+    # min-max normalisation once turned a one-ulp spread into full contrast: the third
+    # column took 25 % of the weight and moved the pick from 3 to 0
+    F = np.array(
+        [
+            [0.1351, 0.934, 0.3],
+            [0.3102, 0.8895, 0.3],
+            [0.4858, 0.5715, 0.3],
+            [0.5254, 0.3578, 0.3],
+            [0.7215, 0.3219, 0.3],
+        ]
+    )
+    G = F.copy()
+    G[1, 2] = np.nextafter(0.3, 1.0)
+    i_f, w_f, _ = TopsisCritic().do(F, return_details=True)
+    i_g, w_g, _ = TopsisCritic().do(G, return_details=True)
+    assert i_f == i_g == 3
+    np.testing.assert_array_equal(w_f, w_g)
+    assert w_g[2] == 0.0
+    # a real spread of 1e-9 relative is contrast (the tolerance is 1e-12)
+    H = F.copy()
+    H[1, 2] = 0.3 * (1 + 1e-9)
+    assert critic_weights(H)[2] > 0.1
+
+
+def test_pymoo_prenormalisation_and_misplaced_keywords():
+    F = np.array([[0.0, 1.0], [0.2, 0.5], [0.5, 0.2], [1.0, 0.0]])
+    dm = TopsisCritic(zero_to_one=True, ideal=[0.0, -5.0], nadir=[10.0, 1.0])
+    G = (F - np.array([0.0, -5.0])) / np.array([10.0, 6.0])
+    assert dm.do(F) == TopsisCritic().do(G)
+    with pytest.raises(ValueError, match="ideal/nadir: used only with zero_to_one=True"):
+        TopsisCritic(ideal=[0.0, 0.0], nadir=[1.0, 1.0])
+    with pytest.raises(ValueError, match="zero_to_one: needs both ideal and nadir"):
+        TopsisCritic(zero_to_one=True, ideal=[0.0, 0.0])
+    with pytest.raises(ValueError, match="nadir > ideal"):
+        TopsisCritic(zero_to_one=True, ideal=[0.0, 0.0], nadir=[1.0, 0.0])
+    with pytest.raises(TypeError):
+        TopsisCritic(weights=[1.0, 0.0])  # not a TopsisCritic option: never silently ignored
+
+
 def test_all_points_identical():
     F = np.tile([[2.0, 5.0, -1.0]], (6, 1))
     index, w, c = TopsisCritic().do(F, return_details=True)

@@ -9,7 +9,10 @@ Degenerate fronts have defined answers, never NaN:
 
 * one point: equal weights, closeness 0.5, index 0;
 * a constant column: its min-max normalised column is taken as 0, so its weight is 0;
-  its correlation with any column is undefined and is taken as 0 (no redundancy);
+  its correlation with any column is undefined and is taken as 0 (no redundancy); a column
+  counts as constant when its range is at most ``CONSTANT_RTOL`` (1e-12) of its largest
+  magnitude, since min-max normalisation would turn a rounding-level spread (one ulp) into
+  full contrast and a quarter of the weight;
 * every column constant (all points identical), or no conflict at all (``sum C = 0``, e.g.
   all columns perfectly positively correlated): equal weights;
 * a point with ``d+ + d- = 0`` (the weighted front collapses to one point): closeness 0.5;
@@ -31,6 +34,10 @@ from pymoo.core.decision_making import DecisionMaking
 
 # closeness values closer than this are a tie, resolved to the lowest index
 TIE_ATOL = 1e-12
+
+# a column whose range is at most this fraction of its largest magnitude is constant (up to
+# rounding): min-max normalisation would blow a one-ulp spread up to full contrast
+CONSTANT_RTOL = 1e-12
 
 
 def _as_front(F: ArrayLike, name: str = "F") -> np.ndarray:
@@ -70,7 +77,8 @@ def critic_weights(F: ArrayLike) -> np.ndarray:
         return equal
     lo, hi = F.min(axis=0), F.max(axis=0)
     span = hi - lo
-    constant = span <= 0.0
+    # columns are unit-scaled (largest magnitude 1, or all zero): the tolerance is relative
+    constant = span <= CONSTANT_RTOL
     # a constant column carries no contrast: normalise it to 0 rather than 0/0
     N = (F - lo) / np.where(constant, 1.0, span)
     N[:, constant] = 0.0
@@ -128,7 +136,38 @@ class TopsisCritic(DecisionMaking):
     (ties: lowest index); ``do(F, return_details=True)`` returns
     ``(index, weights, closeness)``. ``F`` is (n, n_obj), all objectives minimised; a 1-D
     ``F`` is one point. An empty or non-finite ``F`` raises ``ValueError``.
+
+    CRITIC and TOPSIS normalise by the front itself (SPEC section 7). pymoo's
+    pre-normalisation is available as for its indicators: ``TopsisCritic(zero_to_one=True,
+    ideal=..., nadir=...)`` maps ``F`` by ``(F - ideal) / (nadir - ideal)`` first (this moves
+    TOPSIS's vector normalisation, so it can change the pick). ``ideal``/``nadir`` without
+    ``zero_to_one=True`` would be ignored and are a ``ValueError``.
     """
+
+    def __init__(self, zero_to_one: bool = False, ideal=None, nadir=None) -> None:
+        if not isinstance(zero_to_one, bool | np.bool_):
+            raise ValueError(f"zero_to_one: must be true or false, got {zero_to_one!r}")
+        given = [k for k, v in (("ideal", ideal), ("nadir", nadir)) if v is not None]
+        if zero_to_one and len(given) < 2:
+            raise ValueError("zero_to_one: needs both ideal and nadir")
+        if given and not zero_to_one:
+            raise ValueError(
+                f"{'/'.join(given)}: used only with zero_to_one=True (pymoo's "
+                "pre-normalisation); TOPSIS-CRITIC otherwise normalises by the front itself"
+            )
+        if zero_to_one:
+            ideal = np.asarray(ideal, dtype=float)
+            nadir = np.asarray(nadir, dtype=float)
+            if (
+                ideal.ndim != 1
+                or ideal.shape != nadir.shape
+                or not np.all(np.isfinite(ideal) & np.isfinite(nadir))
+                or np.any(nadir <= ideal)
+            ):
+                raise ValueError(
+                    "ideal/nadir: must be finite vectors of one length with nadir > ideal"
+                )
+        super().__init__(zero_to_one=bool(zero_to_one), ideal=ideal, nadir=nadir)
 
     def do(self, F: ArrayLike, *args, **kwargs):
         """Validate ``F`` and return the chosen index (see the class docstring)."""
