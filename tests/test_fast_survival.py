@@ -188,6 +188,24 @@ def test_pymoo_sorting_crashes_on_minus_inf_with_three_objectives():
     assert crashed
 
 
+def test_pymoo_sorting_gives_wrong_fronts_on_plus_inf_with_three_objectives():
+    # moocore's other infinity bug: no crash, a wrong front. The true fronts of
+    # (3,3,3), (1,3,1), (inf,2,3): nothing dominates the second or the third point
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    from uavobs.algorithms._survival import NonDominatedFronts
+
+    F = np.array([[3.0, 3.0, 3.0], [1.0, 3.0, 1.0], [np.inf, 2.0, 3.0]])
+    ours = NonDominatedFronts().do(F)
+    assert [f.tolist() for f in ours] == [[1, 2], [0]]
+    theirs = [f.tolist() for f in NonDominatedSorting().do(F)]
+    if theirs == [[1, 2], [0]]:
+        import moocore
+
+        pytest.skip(f"moocore {moocore.__version__} now ranks +inf right in 3-D")
+    assert theirs == [[1], [0, 2]]
+
+
 def test_randomized_argsort_equals_pymoo_and_draws_the_same():
     from pymoo.util.randomized_argsort import randomized_argsort as pymoo_ras
 
@@ -250,3 +268,17 @@ def test_bench_survival_script_runs_and_restores_the_kernels():
         step = mod.step_lines(2, 1)  # asserts both kernel sets give the same runs
         assert "same results: True" in step[0] and "ms" in step[1]
     assert (ncm.crowding_function, ncm.NonDominatedFronts, ncm.randomized_argsort) == before
+
+
+def test_moocore_inf_script_counts_against_a_brute_force():
+    from conftest import load_benchmark
+
+    for mod in load_benchmark("moocore_inf"):
+        F = np.array([[3.0, 3.0, 3.0], [1.0, 3.0, 1.0], [np.inf, 2.0, 3.0]])
+        np.testing.assert_array_equal(mod.brute_force_ranks(F), [1, 0, 0])
+        np.testing.assert_array_equal(
+            mod.brute_force_ranks(np.array([[0.0, 1.0], [1.0, 0.0], [1.0, 1.0], [2.0, 2.0]])),
+            [0, 0, 1, 2],
+        )
+        wrong_pymoo, wrong_ours = mod.count_wrong(3, 40, 12, 0.1, seed=4)
+        assert wrong_ours == 0 and 0 <= wrong_pymoo <= 40

@@ -14,11 +14,14 @@ and Python call overhead, not to arithmetic.
 - `randomized_argsort`, pymoo's ``randomized_argsort(method="numpy")`` without its
   random-state decorator.
 
-Each gives pymoo's answer bit for bit wherever pymoo gives one (the same values, the same
-fronts in the same order, the same random draws), so a run is the same with either; where
-pymoo's sorting crashes (moocore on -inf with 3+ objectives) `NonDominatedFronts` still
-gives the true fronts; ``tests/test_fast_survival.py`` compares them with pymoo's on
-fronts with ties, copies, constant columns, infinities and NaN.
+Each gives pymoo's answer bit for bit wherever pymoo's is right (the same values, the same
+fronts in the same order, the same random draws), so a run is the same with either. With
+infinite objectives and three or more objectives moocore 0.3.2, so pymoo's sorting, fails:
+on -inf it can crash the interpreter, on +inf it can return wrong fronts (161 of 500 random
+3-objective fronts with a few +inf, 2 of 500 4-objective ones, against a brute-force
+ranking: ``benchmarks/moocore_inf.py``); `NonDominatedFronts` gives the true fronts in
+both cases. ``tests/test_fast_survival.py`` compares the kernels with pymoo's on fronts
+with ties, copies, constant columns, infinities and NaN.
 
 ``python benchmarks/bench_survival.py --write`` (``benchmarks/results/survival.txt``)
 times them against pymoo's in one process: on an AMD EPYC host, 49 against 128 µs (51
@@ -103,8 +106,10 @@ class NonDominatedFronts(NonDominatedSorting):
     to finite ones in the same order (`_finite_stand_ins`), on pymoo's path as well:
     moocore 0.3.2's ``pareto_rank`` can crash the interpreter (a segmentation fault) on
     -inf there (on most random 3-objective fronts with a few -inf, on some 4-objective ones
-    with ties), and pymoo's sorting with it. The map
-    keeps every comparison, so the fronts are those of the original values.
+    with ties), and pymoo's sorting with it; on +inf it can return wrong fronts
+    (``[[1], [0, 2]]`` for (3,3,3), (1,3,1), (inf,2,3), whose true fronts are
+    ``[[1, 2], [0]]``). The map keeps every comparison, so the fronts are those of the
+    original values.
     """
 
     def do(
@@ -148,7 +153,8 @@ def _finite_stand_ins(F: np.ndarray) -> np.ndarray:
     dominance. F itself if it has no infinite value.
 
     Works around moocore 0.3.2, whose ``pareto_rank`` can segfault on -inf with three or
-    more objectives (``tests/test_fast_survival.py`` shows it in a subprocess).
+    more objectives (``tests/test_fast_survival.py`` shows it in a subprocess) and rank
+    +inf wrongly there.
     """
     inf = np.isinf(F)
     if not inf.any():
