@@ -363,7 +363,10 @@ class MOPSO(Algorithm):
     velocities 0, pbest = initial positions, repository = their non-dominated set. A
     sampling array or Population with more rows than ``pop_size`` flies its first
     ``pop_size`` rows (all of them may enter the repository); one with fewer is filled up to
-    ``pop_size`` particles uniform in the bounds, drawn from the algorithm's generator. No
+    ``pop_size`` particles uniform in the bounds, drawn from the algorithm's generator.
+    The result is the repository, which takes solutions only from ``tell``: a solution a
+    callback sets on a particle of ``algorithm.pop`` moves that particle (its next flight
+    starts there), but enters the repository only if that flight's evaluation earns it. No
     evaluation happens outside pymoo's infill/advance cycle, and the termination is never
     set here except as a default when ``n_iter`` is given without one.
 
