@@ -366,7 +366,8 @@ class MOPSO(Algorithm):
     ``pop_size`` particles uniform in the bounds, drawn from the algorithm's generator.
     The result is the repository, which takes solutions only from ``tell``: a solution a
     callback sets on a particle of ``algorithm.pop`` moves that particle (its next flight
-    starts there), but enters the repository only if that flight's evaluation earns it. No
+    starts there), but is not itself added to the repository: only the positions ``tell``
+    receives are candidates. No
     evaluation happens outside pymoo's infill/advance cycle, and the termination is never
     set here except as a default when ``n_iter`` is given without one.
 
