@@ -20,6 +20,7 @@ from uavobs.cli import main
         (["map", "--seed", "-3"], "--seed"),
         (["map", "--expansion", "0"], "--expansion"),
         (["map", "--kernel-width", "-1"], "--kernel-width"),
+        (["map", "--kernel-width", "1e-160"], "--kernel-width"),
         (["map", "--error-rate", "1"], "--error-rate"),
         (["map", "--error-rate", "0"], "--error-rate"),
         (["map", "--kernel-bound", "x"], "--kernel-bound"),
@@ -137,6 +138,23 @@ def test_simulate_writes_run_summary_and_figures(tmp_path, capsys):
     assert run.n_steps == 6 and run.planner["objective"] == "separation"
     for f in ("fig11_trajectory.png", "fig12_estimation.png", "summary.txt"):
         assert (out / f"run_moo2_ncmowoa_seed1_{f}").stat().st_size > 0
+
+
+def test_simulate_summary_when_j_hat_is_not_finite(tmp_path, capsys, monkeypatch):
+    # a run whose J-hat is not finite has no observability ITAE (None): the summary line
+    # once crashed formatting it
+    from uavobs.simulation import Run
+
+    real = Run.summary
+
+    def summary(self):
+        return {**real(self), "itae_observability": None}
+
+    monkeypatch.setattr(Run, "summary", summary)
+    out = tmp_path / "sim"
+    argv = ["simulate", "--algorithm", "grid", "--steps", "2", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    assert "observability n/a (a step's J-hat is not finite)" in capsys.readouterr().out
 
 
 def test_simulate_with_the_unscented_filter(tmp_path, capsys):

@@ -14,6 +14,7 @@ from uavobs.observability import (
     j_hat,
     kappa_threshold,
     mmd_biased,
+    mmd_biased_squared,
     observability_map,
 )
 
@@ -21,7 +22,7 @@ from uavobs.observability import (
 def test_kappa_paper_value():
     assert kappa_threshold(100, 0.05, 1) == pytest.approx(0.48759, abs=5e-6)
     assert kappa_threshold(400, 0.05, 1) == pytest.approx(0.48759 / 2, abs=5e-6)
-    with pytest.raises(ValueError, match="a: must be in"):
+    with pytest.raises(ValueError, match="error_rate: the error rate a must be in"):
         kappa_threshold(100, 1.5, 1)
 
 
@@ -203,3 +204,23 @@ def test_map_barely_changes_with_bearing_noise(maps):
 def test_map_validation():
     with pytest.raises(ValueError, match="resolution"):
         observability_map(resolution=0)
+    # found by review: these were accepted (an all-NaN map, reported as 0 % unobservable)
+    for kwargs, field in (
+        (dict(process_std=-1.0), "process_std"),
+        (dict(bearing_std=float("nan")), "bearing_std"),
+        (dict(beta=1e-160), "beta"),
+        (dict(beta=float("inf")), "beta"),
+        (dict(error_rate=1.5), "error_rate"),
+    ):
+        with pytest.raises(ValueError, match=f"^{field}: "):
+            observability_map(resolution=45.0, **kwargs)
+
+
+def test_the_smallest_kernel_width_still_gives_finite_values():
+    from uavobs.observability import MIN_KERNEL_WIDTH
+
+    res = observability_map(resolution=15.0, beta=MIN_KERNEL_WIDTH)
+    assert np.all(np.isfinite(res.J))
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(size=20), rng.normal(size=(3, 20))
+    assert np.all(np.isfinite(mmd_biased_squared(x, y, MIN_KERNEL_WIDTH)))

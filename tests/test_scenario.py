@@ -79,6 +79,7 @@ BAD_FIELDS = [
     ("spiral_q", 0.0),
     ("cbf_delta", -0.1),
     ("kernel_width", 0.0),
+    ("kernel_width", 1e-170),  # beta² underflows: once a ZeroDivisionError in the loop
     ("error_rate", 1.0),
     ("error_rate", 0.0),
     ("kernel_bound", -1.0),

@@ -93,7 +93,7 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--resolution", default="1", help="grid spacing [m], in [0.1, 45]")
     m.add_argument("--samples", default="100", help="compound-eye samples m, in [2, 2000]")
     m.add_argument("--expansion", default="8", help="measurement expansion λ, in (0, 1e4]")
-    m.add_argument("--kernel-width", default="1", help="Gaussian kernel width β, in (0, 1e6]")
+    m.add_argument("--kernel-width", default="1", help="Gaussian kernel width β, in [1e-12, 1e6] rad")
     m.add_argument("--error-rate", default="0.05", help="error rate a of the MMD test, in (0, 1)")
     m.add_argument("--kernel-bound", default="1", help="kernel bound B, in (0, 1e6]")
     m.add_argument("--seed", default="0", help="seed of the compound-eye samples (int >= 0)")
@@ -176,7 +176,7 @@ def _cmd_map(a: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from uavobs._io import atomic_write_files
-    from uavobs.observability import observability_map
+    from uavobs.observability import MIN_KERNEL_WIDTH, observability_map
     from uavobs.plots import plot_observability_maps, png_bytes
 
     stds = _float_list("--process-std", a.process_std, 0.0, 100.0)
@@ -185,7 +185,7 @@ def _cmd_map(a: argparse.Namespace) -> int:
     m = _int("--samples", a.samples, 2, 2000)
     seed = _int("--seed", a.seed, 0, 2**63 - 1)
     lam = _one_float("--expansion", a.expansion, 0.0, 1e4, lo_open=True)
-    beta = _one_float("--kernel-width", a.kernel_width, 0.0, 1e6, lo_open=True)
+    beta = _one_float("--kernel-width", a.kernel_width, MIN_KERNEL_WIDTH, 1e6)
     rate = _one_float("--error-rate", a.error_rate, 0.0, 1.0, lo_open=True, hi_open=True)
     bound = _one_float("--kernel-bound", a.kernel_bound, 0.0, 1e6, lo_open=True)
     if len(stds) > 8:
@@ -331,7 +331,12 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
             f"error {s['final_bias_error_deg']:.4f} deg ({s['final_bias_error_rad']:.2e} rad)",
             f"ITAE/1e3: localization {s['itae_localization'] / 1e3:.3f}, bias "
             f"{s['itae_bias_deg'] / 1e3:.3f} (deg) = {s['itae_bias_rad'] / 1e3:.4f} (rad), "
-            f"observability {s['itae_observability'] / 1e3:.3f}",
+            "observability "
+            + (
+                f"{s['itae_observability'] / 1e3:.3f}"
+                if s["itae_observability"] is not None
+                else "n/a (a step's J-hat is not finite)"
+            ),
         ]
     )
     files[f"{base}_summary.txt"] = (text + "\n").encode("utf-8")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -39,6 +40,10 @@ __all__ = [
     "observability_map",
 ]
 
+#: smallest kernel width beta [rad] taken: far below it beta² underflows (the kernel's
+#: -1/(2 beta²) overflows near 1e-154), and already at 1e-6 rad every cross-kernel value of
+#: distinct bearings is 0, so J-hat carries no information
+MIN_KERNEL_WIDTH = 1e-12
 J_CAP = 1e6
 """Cap on J-hat where MMD_b is (numerically) zero: large and finite, never inf or NaN."""
 
@@ -62,10 +67,18 @@ def kappa_threshold(m: int, a: float = 0.05, B: float = 1.0) -> float:
     if not (isinstance(m, int | np.integer) and m >= 1):
         raise ValueError(f"m: must be an integer >= 1, got {m!r}")
     if not 0.0 < a < 1.0:
-        raise ValueError(f"a: must be in (0, 1), got {a!r}")
+        raise ValueError(f"error_rate: the error rate a must be in (0, 1), got {a!r}")
     if not B > 0.0:
-        raise ValueError(f"B: must be > 0, got {B!r}")
+        raise ValueError(f"kernel_bound: the kernel bound B must be > 0, got {B!r}")
     return math.sqrt(2.0 * B / m) * (1.0 + math.sqrt(2.0 * math.log(1.0 / a)))
+
+
+def _check_beta(beta: float) -> None:
+    if not (isinstance(beta, numbers.Real) and MIN_KERNEL_WIDTH <= beta < math.inf):
+        raise ValueError(
+            f"beta: the kernel width must be a finite number >= {MIN_KERNEL_WIDTH:g} rad, "
+            f"got {beta!r}"
+        )
 
 
 def gaussian_kernel(s: np.ndarray, t: np.ndarray, beta: float = 1.0) -> np.ndarray:
@@ -117,8 +130,7 @@ def mmd_biased_squared(x: np.ndarray, y: np.ndarray, beta: float = 1.0) -> np.nd
     y_arr = np.asarray(y, dtype=float)
     if y_arr.ndim not in (1, 2):
         raise ValueError(f"y: expected shape (m,) or (n, m), got {y_arr.shape}")
-    if not beta > 0:
-        raise ValueError(f"beta: must be > 0, got {beta!r}")
+    _check_beta(beta)
     Y = np.atleast_2d(y_arr)
     kxx = _self_mean_kernel(x[None, :], beta)[0]
     val = np.maximum(kxx + _self_mean_kernel(Y, beta) - 2.0 * _mean_kernel(x, Y, beta), 0.0)
@@ -289,8 +301,14 @@ class MMDObservability:
     ) -> None:
         if method not in ("series", "direct"):
             raise ValueError(f"method: must be 'series' or 'direct', got {method!r}")
-        if not beta > 0:
-            raise ValueError(f"beta: must be > 0, got {beta!r}")
+        _check_beta(beta)
+        ps = np.asarray(process_std, dtype=float)
+        if ps.size not in (1, 2) or not np.all(np.isfinite(ps) & (ps >= 0.0)):
+            raise ValueError(
+                f"process_std: must be one or two finite numbers >= 0 m, got {process_std!r}"
+            )
+        check_real("bearing_std", bearing_std, 0.0, math.pi, low_open=True)
+        check_real("expansion", expansion, 0.0, 1e6, low_open=True)
         check_real("tol", tol, 0.0, low_open=True)
         check_int("p_max", p_max, 1)
         check_real("cap", cap, 0.0, low_open=True)

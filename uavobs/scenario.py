@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from uavobs._io import atomic_write_text
+from uavobs.observability import MIN_KERNEL_WIDTH
 
 __all__ = ["Scenario", "ANGLE_FIELDS", "MAX_STEPS"]
 
@@ -296,7 +297,9 @@ class Scenario:
         set_("cbf_delta", _check_real("cbf_delta", self.cbf_delta, 0, 1e3, rng="[0, 1e3] 1/s"))
         set_(
             "kernel_width",
-            _check_real("kernel_width", self.kernel_width, 0, 1e6, lo_open=True, rng="(0, 1e6]"),
+            _check_real(
+                "kernel_width", self.kernel_width, MIN_KERNEL_WIDTH, 1e6, rng="[1e-12, 1e6] rad"
+            ),
         )
         set_(
             "error_rate",
