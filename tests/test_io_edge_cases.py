@@ -298,3 +298,49 @@ def test_load_names_a_json_without_its_scenario(tmp_path, two_runs):
     (tmp_path / "r.json").write_text(json.dumps(doc))
     with pytest.raises(ValueError, match="no scenario"):
         Run.load(base)
+
+
+@pytest.mark.parametrize("when", ["writing", "renaming"])
+def test_sigterm_during_a_save_leaves_one_whole_set_and_no_temporary_files(tmp_path, when):
+    # found by review: only SIGINT was held back during the renames, so a SIGTERM (kill,
+    # timeout) after the second rename left the new .json/.npz beside the old summary and
+    # figures, and three .tmp files; now SIGTERM is held back there too, and elsewhere it
+    # ends the CLI as Ctrl-C does (cleanups run, exit 143)
+    import subprocess
+    import sys
+
+    out = tmp_path / "o"
+    base = ["simulate", "--algorithm", "grid", "--steps", "{n}", "--out", str(out), "--quiet"]
+    assert main([a.replace("{n}", "2") for a in base]) == 0
+    old = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert len(old) == 5
+    code = f"""
+import os, signal, sys
+import uavobs._io as io
+when = {when!r}
+real_replace, real_fsync, renames, syncs = os.replace, os.fsync, [0], [0]
+def replace(src, dst):
+    real_replace(src, dst)
+    renames[0] += 1
+    if when == "renaming" and renames[0] == 2:
+        os.kill(os.getpid(), signal.SIGTERM)
+def fsync(fd):
+    real_fsync(fd)
+    syncs[0] += 1
+    if when == "writing" and syncs[0] == 3:
+        os.kill(os.getpid(), signal.SIGTERM)
+io.os.replace, io.os.fsync = replace, fsync
+from uavobs.cli import main
+sys.exit(main({[a.replace("{n}", "4") for a in base]!r}))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 143, proc.stderr[-2000:]
+    assert proc.stderr.strip().splitlines()[-1] == "uavobs: terminated"
+    now = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert set(now) == set(old)  # no temporary file left
+    if when == "writing":
+        assert now == old  # killed before any rename: the old set, untouched
+    else:
+        assert all(now[k] != old[k] for k in now if k.endswith((".json", ".txt")))
+        assert Run.load(out / "run_moo1_grid_seed0").n_steps == 4
+        assert "4 steps" in now["run_moo1_grid_seed0_summary.txt"].decode()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from typing import Any
 
 
 def _read_umask() -> int:
@@ -32,8 +33,9 @@ def atomic_write_files(files: dict[str, bytes | str]) -> None:
 
     Each file is first written to a hidden temporary file beside its target and synced;
     only when all are written are they renamed into place, one rename after the other with
-    Ctrl-C (SIGINT) held back, so a kill or an error while writing leaves the old files
-    (if any) as they were, and no mix of old and new members. A target that is a folder is
+    SIGINT (Ctrl-C) and SIGTERM (``kill``, ``timeout``, a cluster's pre-emption) held back,
+    so a kill or an error while writing leaves the old files (if any) as they were, and no
+    mix of old and new members. A target that is a folder is
     refused before anything is written. ``str`` values are written as UTF-8.
     """
     targets = {
@@ -58,7 +60,7 @@ def atomic_write_files(files: dict[str, bytes | str]) -> None:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
-        with _sigint_held():
+        with _signals_held():
             while staged:
                 tmp, path = staged[0]
                 os.replace(tmp, path)
@@ -69,23 +71,39 @@ def atomic_write_files(files: dict[str, bytes | str]) -> None:
                 os.unlink(tmp)
 
 
-class _sigint_held:
-    """Hold SIGINT back for the block (main thread, where signals are delivered; a no-op
-    elsewhere or where the platform has no signal masks)."""
+class _signals_held:
+    """Hold SIGINT and SIGTERM back for the block; one that arrives meanwhile is acted on
+    (with the handler that was in place) when the block ends.
+
+    Done with Python-level handlers, not a signal mask: a process-directed signal goes to
+    any thread that does not block it, so masking it in the main thread alone does not
+    hold it back once numpy, matplotlib or joblib have started threads. Python handlers
+    can only be set in the main thread; elsewhere this is a no-op.
+    """
 
     def __enter__(self) -> None:
         import signal
         import threading
 
-        self._old = None
-        if (
-            hasattr(signal, "pthread_sigmask")
-            and threading.current_thread() is threading.main_thread()
-        ):
-            self._old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        self._old: dict[int, Any] = {}
+        self._caught: list[int] = []
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._defer)
+
+    def _defer(self, signum: int, frame: object) -> None:
+        self._caught.append(signum)
 
     def __exit__(self, *exc: object) -> None:
         import signal
 
-        if self._old is not None:
-            signal.pthread_sigmask(signal.SIG_SETMASK, self._old)
+        for sig, handler in self._old.items():
+            signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+        if not self._caught:
+            return
+        signum = self._caught[0]
+        handler = self._old.get(signum)
+        if callable(handler):
+            handler(signum, None)  # e.g. Python's SIGINT handler raises KeyboardInterrupt
+        elif handler in (None, signal.SIG_DFL):
+            os.kill(os.getpid(), signum)  # the default action, now that the set is whole

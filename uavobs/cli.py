@@ -93,7 +93,9 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--resolution", default="1", help="grid spacing [m], in [0.1, 45]")
     m.add_argument("--samples", default="100", help="compound-eye samples m, in [2, 2000]")
     m.add_argument("--expansion", default="8", help="measurement expansion λ, in (0, 1e4]")
-    m.add_argument("--kernel-width", default="1", help="Gaussian kernel width β, in [1e-12, 1e6] rad")
+    m.add_argument(
+        "--kernel-width", default="1", help="Gaussian kernel width β, in [1e-12, 1e6] rad"
+    )
     m.add_argument("--error-rate", default="0.05", help="error rate a of the MMD test, in (0, 1)")
     m.add_argument("--kernel-bound", default="1", help="kernel bound B, in (0, 1e6]")
     m.add_argument("--seed", default="0", help="seed of the compound-eye samples (int >= 0)")
@@ -389,8 +391,36 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
     return 0
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that cleanups (temporary files) run."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``uavobs``; returns the exit code."""
+    import signal
+    import threading
+
+    # SIGTERM (kill, timeout, a cluster's pre-emption) ends the run as Ctrl-C does: the
+    # writers' cleanups run, then exit 143; the handler is the caller's again on return
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        old_term = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        return _main(argv)
+    except _Terminated:
+        print("uavobs: terminated", file=sys.stderr)
+        return 143
+    finally:
+        if main_thread:
+            # None: the old handler was not set from Python, i.e. the default one
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if old_term is None else old_term)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = _build_parser()
     try:
         a = parser.parse_args(argv)
