@@ -157,6 +157,17 @@ def test_simulate_summary_when_j_hat_is_not_finite(tmp_path, capsys, monkeypatch
     assert "observability n/a (a step's J-hat is not finite)" in capsys.readouterr().out
 
 
+def test_a_filter_divergence_is_one_line_and_exit_1(tmp_path, capsys):
+    p = tmp_path / "tiny_noise.toml"
+    p.write_text("bearing_noise_std = 1e-06\nestimate_cov_start = [1e12, 1e12, 1e12]\n")
+    argv = ["simulate", "--scenario", str(p), "--steps", "3", "--quiet", "--out"]
+    assert main([*argv, str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("uavobs: error: step ")
+    assert "BiasEKF: the covariance P is no longer numerically positive definite" in err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
 def test_simulate_with_the_unscented_filter(tmp_path, capsys):
     out = tmp_path / "sim"
     argv = ["simulate", "--algorithm", "grid", "--steps", "4", "--out", str(out), "--quiet"]

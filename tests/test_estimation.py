@@ -218,3 +218,36 @@ def test_filters_reject_bad_construction_and_measurements(cls):
     # a rejected measurement leaves the filter untouched
     np.testing.assert_array_equal(f.x, x0)
     np.testing.assert_array_equal(f.P, P)
+
+
+@pytest.mark.parametrize("cls, p_bias, noise_deg", [(BiasEKF, 1e12, 1e-6), (BiasUKF, 1e-2, 1e-10)])
+def test_an_update_beyond_double_precision_is_a_filter_divergence(cls, p_bias, noise_deg):
+    # found by review: a bearing noise of 1e-6 deg against a prior of 1e6 m std left the EKF
+    # with a P that is not positive definite, silently (NEES around 1e12); the UKF holds
+    # out longer, to 1e-10 deg
+    from uavobs.estimation import FilterDivergence
+
+    P = np.diag([1e12, 1e12, p_bias])
+    R = np.radians(noise_deg) ** 2
+    f = cls(np.array([280.0, 280.0, 0.1]), P, R)
+    with pytest.raises(FilterDivergence, match="no longer numerically positive definite"):
+        for k in range(50):
+            x0, P0 = f.x.copy(), f.P.copy()
+            position = np.array([20.0 + 10.0 * k, 20.0])
+            f.update(float(np.arctan2(280.0 - 20.0, 280.0 - position[0])) + 0.1, position)
+    np.testing.assert_array_equal(f.x, x0)  # the failed update changed nothing
+    np.testing.assert_array_equal(f.P, P0)
+    assert issubclass(FilterDivergence, ArithmeticError)
+
+
+def test_simulate_names_the_step_of_a_filter_divergence():
+    from uavobs import Scenario
+    from uavobs.estimation import FilterDivergence
+    from uavobs.planners import GridPlanner
+    from uavobs.simulation import simulate
+
+    sc = Scenario.paper().replace(
+        bearing_noise_std=np.radians(1e-6), estimate_cov_start=(1e12, 1e12, 1e12)
+    )
+    with pytest.raises(FilterDivergence, match=r"^step \d+: BiasEKF: "):
+        simulate(sc, GridPlanner(n=5), seed=0, steps=3)

@@ -445,6 +445,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except OSError as exc:  # the machine, not the input: a full disk, a vanished folder
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 1
+    except ArithmeticError as exc:  # a numerical failure of the run (FilterDivergence)
+        print(f"uavobs: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("uavobs: interrupted", file=sys.stderr)
         return 130

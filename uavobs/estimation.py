@@ -15,6 +15,7 @@ from uavobs.sensing import wrap
 __all__ = [
     "BiasEKF",
     "BiasUKF",
+    "FilterDivergence",
     "measurement_function",
     "measurement_jacobian",
     "nees",
@@ -86,6 +87,31 @@ def is_spd(M: np.ndarray, semi: bool = False) -> bool:
     return True
 
 
+class FilterDivergence(ArithmeticError):
+    """The filter's covariance left the positive definite matrices: a numerical failure of
+    the run (e.g. a bearing noise variance far too small for the prior's scale in double
+    precision), not a bad argument."""
+
+
+def _check_updated(name: str, P: np.ndarray, R: float) -> None:
+    """Raise `FilterDivergence` unless the updated P is finite and positive definite."""
+    if np.all(np.isfinite(P)):
+        try:
+            np.linalg.cholesky(P)
+            return
+        except np.linalg.LinAlgError:
+            pass
+        eig = "eigenvalues " + np.array2string(np.linalg.eigvalsh(P), precision=3)
+    else:
+        eig = "not finite"
+    raise FilterDivergence(
+        f"{name}: the covariance P is no longer numerically positive definite after an "
+        f"update (its Cholesky factorisation fails; {eig}); the bearing noise variance R = {R:.3g} rad² is too small "
+        f"for P's scale ({float(np.max(np.abs(np.diag(P)))):.3g}) in double precision: "
+        "raise bearing_noise_std or shrink estimate_cov_start"
+    )
+
+
 def _check_measurement(name: str, z: float, position: np.ndarray) -> tuple[float, np.ndarray]:
     """Return (z, position) as a float and a (2,) array, or raise naming the bad field."""
     if np.ndim(z) != 0:
@@ -108,6 +134,8 @@ class BiasEKF:
     State x = [x_T1 m, x_T2 m, b rad], covariance P, identity transition, optional state
     process noise ``Qx`` (3x3, default 0), bearing noise variance ``R`` [rad²].
     The innovation is wrapped to [-pi, pi); P is updated in Joseph form and symmetrised.
+    An update that would leave P not positive definite (or not finite) raises
+    `FilterDivergence` and leaves x and P as they were before the update.
     """
 
     x: np.ndarray
@@ -151,10 +179,12 @@ class BiasEKF:
         PHt = self.P @ H
         S = float(H @ PHt + self.R)
         K = PHt / S
-        self.x = self.x + K * y
+        x_new = self.x + K * y
         IKH = np.eye(3) - np.outer(K, H)
         P = IKH @ self.P @ IKH.T + self.R * np.outer(K, K)
-        self.P = 0.5 * (P + P.T)
+        P = 0.5 * (P + P.T)
+        _check_updated(type(self).__name__, P, self.R)
+        self.x, self.P = x_new, P
         self.last_innovation, self.last_S = float(y), S
         return float(y), S
 
@@ -209,7 +239,8 @@ class BiasUKF(BiasEKF):
         K = Pxz / Pzz
         y = float(wrap(z - (h0 + dz_mean)))
         P_new = P - Pzz * np.outer(K, K)
-        self.x = x + K * y
-        self.P = 0.5 * (P_new + P_new.T)
+        P_new = 0.5 * (P_new + P_new.T)
+        _check_updated(type(self).__name__, P_new, self.R)
+        self.x, self.P = x + K * y, P_new
         self.last_innovation, self.last_S = y, Pzz
         return y, Pzz

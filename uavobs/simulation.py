@@ -24,7 +24,7 @@ import numpy as np
 
 from uavobs._io import atomic_write_files
 from uavobs.dynamics import step as move
-from uavobs.estimation import BiasEKF, BiasUKF, nees
+from uavobs.estimation import BiasEKF, BiasUKF, FilterDivergence, nees
 from uavobs.metrics import itae
 from uavobs.planners import Planner, StepState
 from uavobs.scenario import Scenario
@@ -445,7 +445,10 @@ def simulate(
         z = measure_bearing(
             pos[k + 1], scenario.target, scenario.bias, scenario.bearing_noise_std, rng_meas
         )
-        y, S = ekf.step(z, pos[k + 1])
+        try:
+            y, S = ekf.step(z, pos[k + 1])
+        except FilterDivergence as exc:
+            raise FilterDivergence(f"step {k}: {exc}") from None
         est[k + 1], cov[k + 1] = ekf.x, ekf.P
         ctrl[k], meas[k], innov[k], nis_[k] = u, z, y, y * y / S
         f1[k], f2[k], jh[k] = plan.objectives[0], plan.objectives[1], plan.j_hat
