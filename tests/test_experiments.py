@@ -1,4 +1,5 @@
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -137,3 +138,115 @@ def test_fingerprint_is_the_same_in_another_process():
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == cell.fingerprint
+
+
+_GRID = {"kind": "grid", "objective": "separation", "n": 5}
+
+
+@pytest.mark.parametrize(
+    ("scenarios", "planners", "seeds", "message"),
+    [
+        # file-name sanitising: "/" and " " become "-"
+        (
+            {"a/b": "paper", "a-b": "other"},
+            {"g": _GRID},
+            [0],
+            r"scenarios: scenario 'a/b' with planner 'g' and scenario 'a-b' with planner 'g' "
+            r"share the cell key and result file stem 'a-b__g__seed0__steps3'",
+        ),
+        (
+            {"p": "paper"},
+            {"a b": _GRID, "a-b": _GRID},
+            [0],
+            r"planners: scenario 'p' with planner 'a b' and scenario 'p' with planner 'a-b' "
+            r"share the cell key and result file stem 'p__a-b__seed0__steps3'",
+        ),
+        # joining with "__": "p_" + "x" and "p" + "_x" both give "p___x"
+        (
+            {"p_": "paper", "p": "other"},
+            {"x": _GRID, "_x": _GRID},
+            [0],
+            r"scenarios/planners: scenario 'p_' with planner 'x' and scenario 'p' with "
+            r"planner '_x' share the cell key and result file stem 'p___x__seed0__steps3'",
+        ),
+        ({"p": "paper"}, {"g": _GRID}, [0, 1, 0], r"seeds: 0 is given more than once"),
+    ],
+)
+def test_cells_sharing_a_key_are_refused(scenarios, planners, seeds, message):
+    scs = {"paper": Scenario.paper(), "other": Scenario.paper().replace(r_safe=80.0)}
+    scenarios = {name: scs[which] for name, which in scenarios.items()}
+    with pytest.raises(ValueError, match=message):
+        cells_for(scenarios, planners, seeds, steps=3)
+
+
+@pytest.mark.parametrize(
+    ("scenarios", "planners", "message"),
+    [
+        ({"p__x": None}, {"y": _GRID}, r"scenario name 'p__x': must not contain '__'"),
+        ({"p": None}, {"x__y": _GRID}, r"planner name 'x__y': must not contain '__'"),
+    ],
+)
+def test_names_holding_the_key_separator_are_refused(scenarios, planners, message):
+    # scenario "p__x" + planner "y" and scenario "p" + planner "x__y" would share p__x__y__seed0
+    scenarios = {name: Scenario.paper() for name in scenarios}
+    with pytest.raises(ValueError, match=message):
+        cells_for(scenarios, planners, [0])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"seeds": [0, 1.5]}, r"seeds: must be integers >= 0, got 1\.5"),
+        ({"seeds": [True]}, r"seeds: must be integers >= 0, got True"),
+        ({"seeds": [-1]}, r"seeds: must be integers >= 0, got -1"),
+        ({"seeds": ["1"]}, r"seeds: must be integers >= 0, got '1'"),
+        ({"seeds": 3}, r"seeds: must be an iterable of integers >= 0, got 3"),
+        ({"steps": 0}, r"steps: must be an integer in \[1, 1000000\] or None, got 0"),
+        ({"steps": 2.0}, r"steps: must be an integer in \[1, 1000000\] or None, got 2\.0"),
+        ({"steps": True}, r"steps: must be an integer in \[1, 1000000\] or None, got True"),
+        ({"steps": 10**7}, r"steps: must be an integer in \[1, 1000000\] or None, got 10000000"),
+        ({"scenarios": {"p": {}}}, r"scenario 'p': must be a uavobs Scenario, got dict"),
+    ],
+)
+def test_cells_for_checks_seeds_steps_and_scenarios(kwargs, message):
+    args = {"scenarios": {"p": Scenario.paper()}, "planners": {"g": _GRID}, "seeds": [0]}
+    with pytest.raises(ValueError, match=message):
+        cells_for(**{**args, **kwargs})
+
+
+def test_cells_for_takes_numpy_integers_and_default_steps():
+    cells = cells_for({"p": Scenario.paper()}, {"g": _GRID}, np.arange(2), steps=np.int32(5))
+    assert [c.key for c in cells] == ["p__g__seed0__steps5", "p__g__seed1__steps5"]
+    assert all(type(c.seed) is int and type(c.steps) is int for c in cells)
+    assert cells_for({"p": Scenario.paper()}, {"g": _GRID}, range(1))[0].key == "p__g__seed0"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"jobs": 0}, r"jobs: must be an integer in \[1, 256\], got 0"),
+        ({"jobs": 2.0}, r"jobs: must be an integer in \[1, 256\], got 2\.0"),
+        ({"jobs": 257}, r"jobs: must be an integer in \[1, 256\], got 257"),
+        ({"scheduler": "foo"}, r"scheduler: must be an address host:port or tcp://host:port "),
+        ({"scheduler": "tcp://localhost"}, r"scheduler: .* with a port in \[1, 65535\]"),
+        ({"scheduler": "localhost:0"}, r"scheduler: .*, got 'localhost:0'"),
+        ({"scheduler": "tls://localhost:8786"}, r"scheduler: .*, got 'tls://localhost:8786'"),
+    ],
+)
+def test_run_sweep_checks_jobs_and_scheduler_before_any_work(tmp_path, kwargs, message):
+    cells = cells_for({"p": Scenario.paper()}, {"g": _GRID}, [0], steps=1)
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=message):
+        run_sweep(cells, out, **kwargs)
+    assert not out.exists()  # refused before the output folder is made
+
+
+def test_run_sweep_refuses_an_output_path_that_is_a_file(tmp_path):
+    cells = cells_for({"p": Scenario.paper()}, {"g": _GRID}, [0], steps=1)
+    path = tmp_path / "results"
+    path.write_text("not a folder")
+    with pytest.raises(
+        ValueError, match=re.escape(f"out_dir: must be a directory, {path} is a file")
+    ):
+        run_sweep(cells, path)
+    assert path.read_text() == "not a folder"

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from uavobs._checks import check_int
 from uavobs.scenario import Scenario
 
 __all__ = [
@@ -27,6 +29,32 @@ __all__ = [
     "cell_path",
     "load_results",
 ]
+
+
+KEY_SEPARATOR = "__"
+"""Joins the scenario name, planner name, seed and steps in `Cell.key`; a name may not hold it."""
+
+MAX_STEPS = 1_000_000
+"""Largest ``steps`` (as ``simulate`` takes)."""
+
+MAX_JOBS = 256
+"""Largest ``jobs`` of `run_sweep` (as the CLI's ``--jobs``)."""
+
+_SCHEDULER = re.compile(r"(?:tcp://)?(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+):(\d+)")
+"""A dask scheduler address host:port or tcp://host:port (the CLI's ``--scheduler`` form, whose
+tcp:// is dask's default), the host a name, an IPv4 address or a bracketed IPv6 address."""
+
+
+def _int_in(name: str, value: Any, low: int, high: float, allowed: str) -> int:
+    """``value`` as an int in [low, high] (`check_int`'s rule: no bool, no float, even 1.0),
+    else a ValueError "<name>: must be <allowed>, got <value>"."""
+    try:
+        v = check_int(name, value, low)
+    except (TypeError, ValueError):
+        v = None
+    if v is None or v > high:
+        raise ValueError(f"{name}: must be {allowed}, got {value!r}")
+    return v
 
 
 RUN_OPTIONS = ("filter", "initial_estimate")
@@ -121,9 +149,10 @@ class Cell:
     @property
     def key(self) -> str:
         """File-name-safe identifier of the cell."""
-        raw = f"{self.scenario_name}__{self.planner_name}__seed{self.seed}"
+        parts = [self.scenario_name, self.planner_name, f"seed{self.seed}"]
         if self.steps is not None:
-            raw += f"__steps{self.steps}"
+            parts.append(f"steps{self.steps}")
+        raw = KEY_SEPARATOR.join(map(str, parts))
         return re.sub(r"[^A-Za-z0-9_.-]", "-", raw)
 
     @property
@@ -161,23 +190,61 @@ def cells_for(
 ) -> list[Cell]:
     """The full product scenarios x planners x seeds as a list of cells.
 
-    Each planner spec is checked here (`make_planner` and the `RUN_OPTIONS` values), so a
-    misspelt key fails before any run, not in a worker."""
+    Everything is checked here, so a bad input fails before any run, not in a worker: each
+    scenario is a `Scenario`, each seed an integer >= 0, ``steps`` an integer in
+    [1, 1000000] or None (the scenario's own step count), each planner spec builds
+    (`make_planner` and the `RUN_OPTIONS` values), no name holds the key separator "__",
+    and no two cells share a `Cell.key` (their result file), which names that differ only
+    in characters a file name cannot hold ("a/b" and "a-b") would."""
     from uavobs.simulation import check_run_options
 
+    for what, names in (("scenario", scenarios), ("planner", planners)):
+        for name in names:
+            if KEY_SEPARATOR in str(name):
+                raise ValueError(
+                    f"{what} name {name!r}: must not contain {KEY_SEPARATOR!r}, which separates "
+                    "the scenario, planner, seed and steps in a cell's key and result file name"
+                )
+    for name, sc in scenarios.items():
+        if not isinstance(sc, Scenario):
+            raise ValueError(
+                f"scenario {name!r}: must be a uavobs Scenario, got {type(sc).__name__}"
+            )
     for name, spec in planners.items():
         try:
             make_planner(spec)
             check_run_options(**_split_spec(spec)[1])
         except (TypeError, ValueError) as exc:
             raise ValueError(f"planner {name!r}: {exc}") from None
-    seeds = [int(s) for s in seeds]
-    return [
+    if isinstance(seeds, str | bytes) or not isinstance(seeds, Iterable):
+        raise ValueError(f"seeds: must be an iterable of integers >= 0, got {seeds!r}")
+    seeds = [_int_in("seeds", s, 0, math.inf, "integers >= 0") for s in seeds]
+    if steps is not None:
+        steps = _int_in("steps", steps, 1, MAX_STEPS, f"an integer in [1, {MAX_STEPS}] or None")
+    cells = [
         Cell(sn, sc, pn, tuple(sorted(dict(spec).items())), seed, steps)
         for sn, sc in scenarios.items()
         for pn, spec in planners.items()
         for seed in seeds
     ]
+    first: dict[str, Cell] = {}
+    for c in cells:
+        other = first.setdefault(c.key, c)
+        if other is c:
+            continue
+        if (other.scenario_name, other.planner_name) == (c.scenario_name, c.planner_name):
+            raise ValueError(f"seeds: {c.seed} is given more than once")
+        field = {
+            (True, False): "scenarios",
+            (False, True): "planners",
+        }.get((other.scenario_name != c.scenario_name, other.planner_name != c.planner_name))
+        raise ValueError(
+            f"{field or 'scenarios/planners'}: scenario {other.scenario_name!r} with planner "
+            f"{other.planner_name!r} and scenario {c.scenario_name!r} with planner "
+            f"{c.planner_name!r} share the cell key and result file stem {c.key!r} (a key "
+            "keeps A-Z a-z 0-9 _ . - and turns other characters into '-'); rename one"
+        )
+    return cells
 
 
 def cell_path(out_dir: str | os.PathLike, cell: Cell) -> str:
@@ -228,10 +295,21 @@ def run_sweep(
 ) -> list[str]:
     """Run every cell whose result is missing; returns the base paths of all cells.
 
-    ``jobs`` local worker processes (joblib/loky; 1 = in this process), or a dask.distributed
-    scheduler address (``tcp://host:port``) given as ``scheduler``.
+    ``jobs`` local worker processes (joblib/loky; 1 = in this process; an integer in
+    [1, 256]), or a dask.distributed scheduler address (``tcp://host:port`` or ``host:port``,
+    port in [1, 65535]) given as ``scheduler``. ``out_dir`` is created if missing.
     """
+    jobs = _int_in("jobs", jobs, 1, MAX_JOBS, f"an integer in [1, {MAX_JOBS}]")
+    if scheduler is not None:
+        m = _SCHEDULER.fullmatch(scheduler) if isinstance(scheduler, str) else None
+        if m is None or not 1 <= int(m.group(2)) <= 65535:
+            raise ValueError(
+                "scheduler: must be an address host:port or tcp://host:port with a port in "
+                f"[1, 65535], or None for local processes, got {scheduler!r}"
+            )
     out_dir = os.fspath(out_dir)
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise ValueError(f"out_dir: must be a directory, {out_dir} is a file")
     os.makedirs(out_dir, exist_ok=True)
     todo = [c for c in cells if not _done(out_dir, c)]
     n_total, n_done = len(cells), len(cells) - len(todo)
