@@ -204,3 +204,20 @@ def test_version(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"uavobs {uavobs.__version__}"
+
+
+def test_python_dash_m_and_the_negative_value_hint():
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-m", "uavobs", "map", "--bearing-std", "-inf"],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 2
+    assert out.stderr == (
+        "uavobs: error: argument --bearing-std: expected one argument (a value starting "
+        "with '-' is given as --bearing-std=VALUE)\n"
+    )
+    assert main(["map", "--bearing-std=-inf"]) == 2

@@ -21,6 +21,11 @@ class UsageError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 2, no usage dump
+        if message.endswith("expected one argument"):
+            # argparse reads a value starting with "-" (other than a plain negative number
+            # such as -1) as an option: say how to pass it, so the range check can answer
+            option = message.split(":", 1)[0].removeprefix("argument ").split("/")[-1]
+            message += f" (a value starting with '-' is given as {option}=VALUE)"
         raise UsageError(message)
 
 
@@ -87,7 +92,7 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument(
         "--process-std",
         default="3",
-        help="process-noise std S [m], one or comma-separated values (panels)",
+        help="process-noise std S [m] in [0, 100], one or up to 8 comma-separated values (panels)",
     )
     m.add_argument("--bearing-std", default="0.5", help="bearing-noise std [deg], in (0, 30]")
     m.add_argument("--resolution", default="1", help="grid spacing [m], in [0.1, 45]")
@@ -124,7 +129,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "N(truth, P0))",
     )
     s.add_argument("--scenario", default=None, help="scenario TOML file (angles in degrees)")
-    s.add_argument("--steps", default=None, help="number of steps (default duration / dt)")
+    s.add_argument(
+        "--steps", default=None, help="number of steps in [1, 1000000] (default duration / dt)"
+    )
     s.add_argument("--out", default="out/simulate", help="output folder")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
 

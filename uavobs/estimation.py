@@ -106,7 +106,8 @@ def _check_updated(name: str, P: np.ndarray, R: float) -> None:
         eig = "not finite"
     raise FilterDivergence(
         f"{name}: the covariance P is no longer numerically positive definite after an "
-        f"update (its Cholesky factorisation fails; {eig}); the bearing noise variance R = {R:.3g} rad² is too small "
+        f"update (its Cholesky factorisation fails; {eig}); the bearing noise variance "
+        f"R = {R:.3g} rad² is too small "
         f"for P's scale ({float(np.max(np.abs(np.diag(P)))):.3g}) in double precision: "
         "raise bearing_noise_std or shrink estimate_cov_start"
     )

@@ -57,6 +57,7 @@ def _check_real(
     hi_open: bool = False,
     rng: str = "",
     angle: bool = False,
+    per_second: bool = False,
 ) -> float:
     """Check a real field; ``angle``: the value is in radians and ``rng`` in degrees, so a
     rejected value is shown in both units."""
@@ -68,7 +69,7 @@ def _check_real(
         v = float(v)
     except OverflowError:  # an int too large for a float
         raise ValueError(f"{name}: must be finite{rng and ' and in ' + rng}, got {v}") from None
-    shown = _show_angle(v) if angle else f"{v}"
+    shown = _show_angle(v, per_second) if angle else f"{v}"
     if not math.isfinite(v):
         raise ValueError(f"{name}: must be finite{rng and ' and in ' + rng}, got {v}")
     if lo is not None and (v < lo or (lo_open and v == lo)):
@@ -78,9 +79,11 @@ def _check_real(
     return v
 
 
-def _show_angle(v: float) -> str:
-    """An angle given in radians, as the user may have written it in either unit."""
-    return f"{math.degrees(v):.6g} deg (= {v:.6g} rad)"
+def _show_angle(v: float, per_second: bool = False) -> str:
+    """An angle (or, ``per_second``, a turn rate) given in radians, as the user may have
+    written it in either unit."""
+    rate = "/s" if per_second else ""
+    return f"{math.degrees(v):.6g} deg{rate} (= {v:.6g} rad{rate})"
 
 
 def _check_int(name: str, v: Any, lo: int, hi: int) -> int:
@@ -228,13 +231,14 @@ class Scenario:
                 2 * math.pi,
                 rng="[-360, 360] deg/s",
                 angle=True,
+                per_second=True,
             )
             for i, v in enumerate(tb)
         )
         if not tb[0] < tb[1]:
             raise ValueError(
                 "turn_rate_bounds: lower bound must be < upper bound, got "
-                f"({_show_angle(tb[0])}, {_show_angle(tb[1])})"
+                f"({_show_angle(tb[0], True)}, {_show_angle(tb[1], True)})"
             )
         set_("turn_rate_bounds", tb)
         set_(
