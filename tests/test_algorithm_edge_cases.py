@@ -491,3 +491,19 @@ def test_moedo_refuses_a_one_row_sampling_by_name():
     X0 = np.array([[0.5] * 4, [0.2] * 4])
     res = minimize(p, MOEDO(pop_size=20, sampling=X0), ("n_gen", 6), seed=1)
     assert len(res.pop) == 20
+
+
+@pytest.mark.parametrize("cls", OURS)
+def test_a_misspelt_keyword_is_a_type_error_not_ignored(cls):
+    # pymoo's Algorithm swallows unknown keywords; ours name them (found by review)
+    with pytest.raises(TypeError, match=rf"{cls.__name__}: unexpected keyword argument\(s\) foo"):
+        cls(pop_size=10, foo=1)
+    cls(pop_size=10, save_history=True, verbose=False, seed=3)  # pymoo's own still pass
+
+
+@pytest.mark.parametrize("cls", OURS)
+@pytest.mark.parametrize("termination, field", [(("n_gen", 0), "n_gen"), (("n_eval", 0), "n_eval")])
+def test_a_termination_that_allows_nothing_is_a_clear_error(cls, termination, field):
+    # pymoo (NSGA-II too) raises a ZeroDivisionError at the first update
+    with pytest.raises(ValueError, match=f"termination: {field} must be >= 1"):
+        minimize(get_problem("zdt1", n_var=4), cls(pop_size=10), termination, seed=1)

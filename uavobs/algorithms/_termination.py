@@ -17,6 +17,7 @@ __all__ = [
     "current_horizon",
     "describe_termination",
     "default_termination_for",
+    "check_algorithm_kwargs",
 ]
 
 
@@ -47,11 +48,15 @@ def iterations_from_termination(
         g = termination.n_max_gen
         if g is None or not math.isfinite(g):
             return None
+        if g < 1:  # pymoo itself divides by it (a ZeroDivisionError at the first update)
+            raise ValueError(f"termination: n_gen must be >= 1 (the initial population), got {g}")
         return max(int(math.ceil(g)) - 1, 0)
     if isinstance(termination, MaximumFunctionCallTermination):
         e = termination.n_max_evals
         if e is None or not math.isfinite(e):
             return None
+        if e < 1:
+            raise ValueError(f"termination: n_eval must be >= 1, got {e}")
         if progress is None:
             return max(int(math.ceil(e / pop_size)) - 1, 0)
         done, n_eval, batch, later, doubling = progress
@@ -166,3 +171,23 @@ def default_termination_for(n_iter: int | None, kwargs: dict[str, Any]) -> dict[
     if n_iter is not None and kwargs.get("termination") is None:
         kwargs["termination"] = MaximumGenerationTermination(int(n_iter) + 1)
     return kwargs
+
+
+def check_algorithm_kwargs(owner: str, kwargs: dict[str, Any]) -> None:
+    """TypeError naming any keyword pymoo's ``Algorithm.__init__`` does not take: it
+    swallows unknown ones in ``**kwargs``, so a misspelt option would be silently ignored."""
+    import inspect
+
+    from pymoo.core.algorithm import Algorithm
+
+    known = {
+        p.name
+        for p in inspect.signature(Algorithm.__init__).parameters.values()
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"
+    }
+    unknown = sorted(set(kwargs) - known)
+    if unknown:
+        raise TypeError(
+            f"{owner}: unexpected keyword argument(s) {', '.join(unknown)}; besides its own "
+            f"options it takes pymoo's {', '.join(sorted(known))}"
+        )

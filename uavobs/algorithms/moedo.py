@@ -72,6 +72,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from uavobs._checks import check_eliminate_duplicates, check_int
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts
 from uavobs.algorithms._termination import (
+    check_algorithm_kwargs,
     current_horizon,
     default_termination_for,
     describe_termination,
@@ -262,6 +263,7 @@ class MOEDO(Algorithm):
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
         check_int("n_iter", n_iter, 1, allow_none=True)
         kwargs = default_termination_for(n_iter, kwargs)
+        check_algorithm_kwargs("MOEDO", kwargs)
         super().__init__(output=output if output is not None else MultiObjectiveOutput(), **kwargs)
         self.pop_size = int(pop_size)
         self.variant = variant

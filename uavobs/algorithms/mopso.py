@@ -26,6 +26,7 @@ from pymoo.util.optimum import filter_optimum
 from uavobs._checks import check_int, check_real
 from uavobs.algorithms._survival import NonDominatedFronts
 from uavobs.algorithms._termination import (
+    check_algorithm_kwargs,
     current_horizon,
     default_termination_for,
     describe_termination,
@@ -443,6 +444,7 @@ class MOPSO(Algorithm):
                 f"bound_handling must be one of {BOUND_HANDLING_RULES}, got {bound_handling!r}"
             )
         kwargs = default_termination_for(n_iter, kwargs)
+        check_algorithm_kwargs("MOPSO", kwargs)
         super().__init__(output=output if output is not None else MultiObjectiveOutput(), **kwargs)
         self.bound_handling = bound_handling
         self.pop_size = int(pop_size)

@@ -48,6 +48,7 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from uavobs._checks import check_bool, check_eliminate_duplicates, check_int, check_real
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts, randomized_argsort
 from uavobs.algorithms._termination import (
+    check_algorithm_kwargs,
     current_horizon,
     default_termination_for,
     describe_termination,
@@ -543,6 +544,7 @@ class NCMOWOA(Algorithm):
         _check_options(pop_size, n_leaders, infeasible_leader, spiral_q, crowding_func)
         kwargs = default_termination_for(n_iter, kwargs)
 
+        check_algorithm_kwargs("NCMOWOA", kwargs)
         super().__init__(output=output, **kwargs)
 
         self.pop_size = int(pop_size)
