@@ -71,6 +71,8 @@ BAD_FIELDS = [
     ("bearing_noise_std", 0.0),
     ("bearing_noise_std", -0.01),
     ("estimate_start", (1.0, 2.0)),
+    ("target", {1.0: 2.0, 3.0: 4.0}),  # once read as its keys (1, 3)
+    ("target", {300.0, 200.0}),  # a set has no order
     ("estimate_cov_start", (1.0, 1.0, 0.0)),
     ("estimate_cov_start", (1.0, -1.0, 1.0)),
     ("pop_size", 2),

@@ -175,3 +175,10 @@ def test_fisher_scores_the_predicted_covariance(scenario):
     # with the default Qx = 0 the problem keeps the filter's P exactly
     state0 = StepState(**{**state.__dict__, "scenario": scenario})
     np.testing.assert_array_equal(state0.problem("fisher").covariance, P)
+
+
+@pytest.mark.parametrize("seed, exc", [(-1, ValueError), (1.5, TypeError), ("1", TypeError)])
+def test_a_bad_seed_names_the_field(scenario, seed, exc):
+    # numpy's own messages ("expected non-negative integer") named no field (found by review)
+    with pytest.raises(exc, match="^seed: must be an integer >= 0"):
+        _problem(scenario, seed=seed)

@@ -101,7 +101,8 @@ def _check_int(name: str, v: Any, lo: int, hi: int) -> int:
 
 
 def _check_vec(name: str, v: Any, n: int) -> tuple:
-    if isinstance(v, str | bytes) or not hasattr(v, "__len__"):
+    # an ordered sequence only: a dict would give its keys, a set an arbitrary order
+    if isinstance(v, str | bytes | dict | set | frozenset) or not hasattr(v, "__len__"):
         raise TypeError(f"{name}: expected a sequence of {n} numbers, got {type(v).__name__} {v!r}")
     if len(v) != n:
         raise ValueError(f"{name}: expected {n} numbers, got {len(v)}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pymoo.core.problem import Problem
 
+from uavobs._checks import check_int
 from uavobs.barrier import barrier_constraint
 from uavobs.dynamics import nominal_position
 from uavobs.estimation import is_spd, measurement_jacobian
@@ -155,6 +156,8 @@ class StepProblem(Problem):
         self.objective = objective
         self.separation_cap = float(separation_cap)
         self.bearing_now = float(bearing(position, target_estimate))
+        if samples is None and not isinstance(seed, np.random.SeedSequence | np.random.Generator):
+            check_int("seed", seed, 0, allow_none=True)  # numpy's own errors name no field
         self._seed = seed
         self._samples = samples
         self._mmd_kwargs = {"method": mmd_method, "cap": j_cap}
