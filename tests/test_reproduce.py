@@ -42,6 +42,16 @@ def test_reproduce_small_end_to_end(tmp_path):
     assert before == after and len(before) == 10 * 2
 
 
+def test_one_seed_makes_every_itae_claim_undefined(tmp_path):
+    # found by review: Table 3's claims said "undefined" on one seed, Table 5's ITAE claims
+    # "not resolved" with p = nan
+    sc = Scenario.paper().replace(duration=1.0)  # 2 steps
+    res = reproduce(str(tmp_path), seeds=1, quick=True, jobs=1, scenario=sc)
+    itae = [c for c in res["claims"] if "itae_" in c.split(":")[0]]
+    assert len(itae) == 6
+    assert all("**undefined (fewer than 2 complete pairs)**" in c for c in itae), itae
+
+
 def test_paired_direction_follows_the_pairs_not_the_medians():
     # a is lower than b in 10 of 11 pairs, yet a's median is the higher one: the signed-rank
     # test is about the pairs, and so must be the direction reported with its p-value

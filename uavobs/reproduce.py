@@ -634,7 +634,9 @@ def reproduce(
         adjb = holm({a: c["p"] for a, c in vb.items()})
         beats = [a for a in rivals if vb[a]["shift"] > 0 and adjb[a] < 0.05]
         not_beaten = [a for a in rivals if not (vb[a]["shift"] < 0 and adjb[a] < 0.05)]
-        if beats:
+        if not any(np.isfinite(vb[a]["p"]) for a in rivals):
+            verdict = _verdict(math.nan, math.nan)  # as Table 3's: too few pairs to test
+        elif beats:
             verdict = f"does not hold ({', '.join(beats)} significantly lower than {paper_best})"
         elif not not_beaten:
             verdict = f"holds ({paper_best} significantly lower than each of the other four)"
