@@ -296,6 +296,14 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     steps = None if a.steps is None else _int("--steps", a.steps, 1, 1_000_000)
     planner = _planner(a.model, a.algorithm)
     _out_dir(a.out)
+    suffix = ("" if a.filter == "ekf" else f"_{a.filter}") + (
+        "" if initial == "scenario" else "_random_start"
+    )
+    base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
+    # the five files' names, checked before the run rather than after it
+    for end in (".json", ".npz", "_summary.txt", "_fig11_trajectory.png", "_fig12_estimation.png"):
+        if os.path.isdir(base + end):
+            raise UsageError(f"--out: cannot write {base + end}: a folder has that name")
     total = steps or sc.n_steps
     bar = tqdm(
         total=total,
@@ -313,10 +321,6 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         initial_estimate=initial,
     )
     bar.close()
-    suffix = ("" if a.filter == "ekf" else f"_{a.filter}") + (
-        "" if initial == "scenario" else "_random_start"
-    )
-    base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
     # every file of the run carries its name, so runs of other models, algorithms, seeds or
     # filters sharing --out never overwrite each other; the five files land as one set
     files = run.files(base)
