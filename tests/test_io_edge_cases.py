@@ -165,7 +165,8 @@ def test_scenario_angle_errors_show_the_value_in_degrees(tmp_path):
     ):
         Scenario.from_toml(p)
     p.write_text("turn_rate_bounds = [20, -20]\n")
-    with pytest.raises(ValueError, match=r"got \(20 deg \(= 0.349066 rad\), -20 deg"):
+    # a turn rate: deg/s, not deg (found by review)
+    with pytest.raises(ValueError, match=r"got \(20 deg/s \(= 0.349066 rad/s\), -20 deg/s"):
         Scenario.from_toml(p)
     p.write_bytes(b"dt = 1\n\xff\n")
     with pytest.raises(ValueError, match=r"s\.toml: not UTF-8 text"):
