@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import functools
 import math
-import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -74,11 +73,7 @@ def kappa_threshold(m: int, a: float = 0.05, B: float = 1.0) -> float:
 
 
 def _check_beta(beta: float) -> None:
-    if not (isinstance(beta, numbers.Real) and MIN_KERNEL_WIDTH <= beta < math.inf):
-        raise ValueError(
-            f"beta: the kernel width must be a finite number >= {MIN_KERNEL_WIDTH:g} rad, "
-            f"got {beta!r}"
-        )
+    check_real("beta", beta, MIN_KERNEL_WIDTH)  # the kernel width [rad]
 
 
 def gaussian_kernel(s: np.ndarray, t: np.ndarray, beta: float = 1.0) -> np.ndarray:

@@ -578,8 +578,6 @@ class NCMOWOA(Algorithm):
         # the WOA coefficient used for the latest infill (for inspection)
         self.a: float | None = None
         self._cache: tuple[Any, ...] | None = None
-        # True while pymoo's own loop (`next`) runs ask -> evaluate -> tell
-        self._in_next = False
 
     # ------------------------------------------------------------------------------------
     # pymoo hooks
@@ -611,6 +609,10 @@ class NCMOWOA(Algorithm):
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         self.pop = infills
+
+    #: True while pymoo's own loop (`next`) runs ask -> evaluate -> tell (a class default,
+    #: so a checkpoint pickled before it existed still resumes)
+    _in_next = False
 
     def next(self) -> None:
         # inside pymoo's loop only a user callback runs between one tell and the next ask;
