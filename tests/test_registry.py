@@ -47,11 +47,13 @@ def test_a_termination_override_is_kept(name):
     np.testing.assert_array_equal(res.F, same.F)
 
 
-@pytest.mark.parametrize("name", ["nsga2", "nsga3", "mopso_cd", "ncmowoa"])
-@pytest.mark.parametrize("key, value", [("eliminate_duplicates", "false"), ("verbose", 1)])
+@pytest.mark.parametrize(
+    "name, key, value",
+    [(n, "eliminate_duplicates", "false") for n in ("nsga2", "nsga3", "ncmowoa")]
+    + [(n, "verbose", 1) for n in ("nsga2", "nsga3", "mopso_cd", "ncmowoa")],
+)
 def test_boolean_options_of_pymoo_algorithms_are_checked_too(name, key, value):
-    if key == "eliminate_duplicates" and name == "mopso_cd":
-        pytest.skip("MOPSO_CD takes no eliminate_duplicates")
+    # (MOPSO_CD takes no eliminate_duplicates)
     with pytest.raises(ValueError, match=f"{key}: must be true or false"):
         get_algorithm(name, **{key: value})
 
