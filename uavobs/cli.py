@@ -19,6 +19,10 @@ class UsageError(Exception):
     """A bad command-line value; printed as one line, exit code 2."""
 
 
+#: the name endings of the five files `simulate` writes for a run, after its base name
+_RUN_FILE_ENDS = (".json", ".npz", "_summary.txt", "_fig11_trajectory.png", "_fig12_estimation.png")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 2, no usage dump
         if message.endswith("expected one argument"):
@@ -301,7 +305,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     )
     base = os.path.join(a.out, f"run_{a.model}_{a.algorithm}_seed{seed}{suffix}")
     # the five files' names, checked before the run rather than after it
-    for end in (".json", ".npz", "_summary.txt", "_fig11_trajectory.png", "_fig12_estimation.png"):
+    for end in _RUN_FILE_ENDS:
         if os.path.isdir(base + end):
             raise UsageError(f"--out: cannot write {base + end}: a folder has that name")
     total = steps or sc.n_steps
@@ -355,7 +359,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     files[f"{base}_summary.txt"] = (text + "\n").encode("utf-8")
     atomic_write_files(files)
     print(text)
-    print(f"wrote {base}.json, .npz, _summary.txt, _fig11_trajectory.png, _fig12_estimation.png")
+    print(f"wrote {base}{', '.join(_RUN_FILE_ENDS)}")
     return 0
 
 
@@ -453,10 +457,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except (UsageError, ValueError) as exc:  # bad input; anything else is a bug: traceback
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # the machine, not the input: a full disk, a vanished folder
-        print(f"uavobs: error: {exc}", file=sys.stderr)
-        return 1
-    except ArithmeticError as exc:  # a numerical failure of the run (FilterDivergence)
+    # the machine, not the input (a full disk, a vanished folder), or a numerical failure
+    # of the run (FilterDivergence)
+    except (OSError, ArithmeticError) as exc:
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

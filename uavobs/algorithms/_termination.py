@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -173,18 +174,25 @@ def default_termination_for(n_iter: int | None, kwargs: dict[str, Any]) -> dict[
     return kwargs
 
 
-def check_algorithm_kwargs(owner: str, kwargs: dict[str, Any]) -> None:
-    """TypeError naming any keyword pymoo's ``Algorithm.__init__`` does not take: it
-    swallows unknown ones in ``**kwargs``, so a misspelt option would be silently ignored."""
+@functools.cache
+def _algorithm_keywords() -> frozenset[str]:
+    """The keywords of pymoo's ``Algorithm.__init__`` (read once: the planners build an
+    algorithm for every step)."""
     import inspect
 
     from pymoo.core.algorithm import Algorithm
 
-    known = {
+    return frozenset(
         p.name
         for p in inspect.signature(Algorithm.__init__).parameters.values()
         if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"
-    }
+    )
+
+
+def check_algorithm_kwargs(owner: str, kwargs: dict[str, Any]) -> None:
+    """TypeError naming any keyword pymoo's ``Algorithm.__init__`` does not take: it
+    swallows unknown ones in ``**kwargs``, so a misspelt option would be silently ignored."""
+    known = _algorithm_keywords()
     unknown = sorted(set(kwargs) - known)
     if unknown:
         raise TypeError(
