@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from uavobs import Scenario
-from uavobs.experiments import cell_path, cells_for, load_results, make_planner, run_sweep
+from uavobs.experiments import (
+    cell_path,
+    cells_for,
+    load_results,
+    make_planner,
+    run_cell,
+    run_sweep,
+)
 
 PLANNERS = {
     "grid_sep": {"kind": "grid", "objective": "separation", "n": 9},
@@ -95,6 +102,39 @@ def test_dask_local_cluster_same_results(tmp_path):
     ) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1")
         run_sweep(cells, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    _same(load_results(cells, tmp_path / "local"), load_results(cells, tmp_path / "dask"))
+
+
+def test_dask_workers_need_not_see_out_dir(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+
+    class NoSaving(distributed.WorkerPlugin):  # local, so cloudpickle sends it by value
+        """WorkerPlugin: `Run.save` raises in the worker, as where it cannot see out_dir."""
+
+        def setup(self, worker):
+            from uavobs.simulation import Run
+
+            def refuse(self, path):
+                raise OSError(f"worker cannot write {path}")
+
+            Run.save = refuse
+
+    cells = _cells(seeds=(0, 1))
+    with (
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        client.register_plugin(NoSaving(), name="no-saving")
+        with pytest.raises(OSError, match="worker cannot write"):  # the plugin does bite
+            client.submit(run_cell, cells[0], str(tmp_path / "direct"), pure=False).result()
+        run_sweep(cells, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    run_sweep(cells, tmp_path / "local", jobs=1)
     _same(load_results(cells, tmp_path / "local"), load_results(cells, tmp_path / "dask"))
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "Cell",
     "make_planner",
     "cells_for",
+    "compute_cell",
     "run_cell",
     "run_sweep",
     "cell_path",
@@ -269,8 +270,9 @@ def _done(out_dir: str, cell: Cell) -> bool:
     return True
 
 
-def run_cell(cell: Cell, out_dir: str) -> str:
-    """Run one cell and save it (atomically); returns the base path. Runs in any worker."""
+def compute_cell(cell: Cell):
+    """Run one cell and return its `uavobs.simulation.Run` (with the cell's names and
+    fingerprint in ``meta``) without writing anything; what a dask worker runs."""
     from uavobs.simulation import simulate
 
     spec, options = _split_spec(dict(cell.planner))
@@ -282,7 +284,12 @@ def run_cell(cell: Cell, out_dir: str) -> str:
             "cell_fingerprint": cell.fingerprint,
         }
     )
-    run.save(cell_path(out_dir, cell))
+    return run
+
+
+def run_cell(cell: Cell, out_dir: str) -> str:
+    """Run one cell and save it (atomically); returns the base path. Runs in any local worker."""
+    compute_cell(cell).save(cell_path(out_dir, cell))
     return cell_path(out_dir, cell)
 
 
@@ -297,7 +304,10 @@ def run_sweep(
 
     ``jobs`` local worker processes (joblib/loky; 1 = in this process; an integer in
     [1, 256]), or a dask.distributed scheduler address (``tcp://host:port`` or ``host:port``,
-    port in [1, 65535]) given as ``scheduler``. ``out_dir`` is created if missing.
+    port in [1, 65535]) given as ``scheduler``. ``out_dir`` is created if missing. Local
+    workers save their own cells; a dask worker sends its run back and this process saves
+    it, so the cluster's workers need not share this machine's file system (each needs
+    uavobs installed, and a planner class given as "module:Class" importable).
     """
     jobs = _int_in("jobs", jobs, 1, MAX_JOBS, f"an integer in [1, {MAX_JOBS}]")
     if scheduler is not None:
@@ -324,9 +334,12 @@ def run_sweep(
             except (OSError, TimeoutError) as exc:
                 raise ValueError(f"scheduler: cannot connect to {scheduler!r} ({exc})") from None
             with client:
-                futures = client.map(run_cell, todo, out_dir=out_dir, pure=False)
+                futures = client.map(compute_cell, todo, pure=False)
+                cell_of = dict(zip(futures, todo, strict=True))
                 for fut in as_completed(futures):
-                    fut.result()
+                    # saved here, by the client: the workers need not see out_dir
+                    fut.result().save(cell_path(out_dir, cell_of[fut]))
+                    fut.release()
                     n_done += 1
                     if progress is not None:
                         progress(n_done, n_total)
