@@ -31,6 +31,40 @@ def test_grid_reference_front_of_an_unconstrained_problem():
     assert info["feasible_range"] == [1.0, 2.0] and len(F) >= 21
 
 
+class NothingFeasible(Unconstrained):
+    def __init__(self):
+        Problem.__init__(self, n_var=2, n_obj=2, n_ieq_constr=1, xl=0.0, xu=1.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        super()._evaluate(X, out)
+        out["G"] = 1.0 - 0.5 * X[:, :1]  # > 0 everywhere on the box
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"n": 1}, ValueError, r"n: must be an integer >= 2, got 1"),
+        ({"n": 0}, ValueError, r"n: must be an integer >= 2, got 0"),
+        ({"n": 21.0}, TypeError, r"n: must be an integer >= 2, got 21.0"),
+        ({"refine": 1}, ValueError, r"refine: must be 0 \(no finer pass\) or an integer >= 2"),
+        ({"refine": -3}, ValueError, r"refine: must be an integer >= 0"),
+        ({"chunk": 0}, ValueError, r"chunk: must be an integer >= 1"),
+    ],
+)
+def test_grid_reference_front_checks_its_resolution(kwargs, error, message):
+    # n = 1 divided by n - 1 = 0 and returned three box corners as a front; refine = 1 stepped
+    # one cell down-left only (linspace(-1, 1, 1) is [-1]); n = 0 returned an empty front
+    with pytest.raises(error, match=message):
+        grid_reference_front(Unconstrained(), **kwargs)
+
+
+def test_grid_reference_front_without_a_feasible_point_is_an_error():
+    with pytest.raises(ValueError, match=r"problem: no feasible point on the 11 x 11 grid"):
+        grid_reference_front(NothingFeasible(), n=11)
+    X, F, info = grid_reference_front(Unconstrained(), n=2, refine=0)  # smallest grid works
+    assert info["n_evaluations"] == 4 and np.allclose(F, [[0.0, 1.0], [1.0, 0.0]])
+
+
 def test_fisher_objective_needs_a_covariance():
     sc = Scenario.paper()
     kw = dict(position=[20.0, 20.0], heading=0.7, target_estimate=[280.0, 280.0])

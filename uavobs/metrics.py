@@ -26,6 +26,8 @@ from pymoo.indicators.igd_plus import IGDPlus
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from scipy.spatial.distance import cdist
 
+from uavobs._checks import check_int
+
 
 def _as_points(A: ArrayLike, name: str, n_obj: int | None = None) -> np.ndarray:
     """Validate a point set: finite, non-empty, shape (n, n_obj) (a 1-D input is one point)."""
@@ -203,7 +205,16 @@ def grid_reference_front(
     non-dominated (X, F) and a dict recording the resolution, for the result's record,
     and ``feasible_range``: each objective's range (max - min) over the feasible points of
     the coarse grid, the scale for a one-point front (``normalize_by_reference``).
+
+    ``n`` is an integer >= 2, ``refine`` 0 (no finer pass) or an integer >= 2, ``chunk``
+    (points per evaluation call) an integer >= 1; a grid with no feasible point is a
+    ValueError, as there is no front to score against.
     """
+    n = check_int("n", n, 2)
+    refine = check_int("refine", refine, 0)
+    if refine == 1:
+        raise ValueError("refine: must be 0 (no finer pass) or an integer >= 2, got 1")
+    chunk = check_int("chunk", chunk, 1)
     xl, xu = np.asarray(problem.xl, dtype=float), np.asarray(problem.xu, dtype=float)
     if problem.n_var != 2:
         raise ValueError(f"problem: grid_reference_front needs 2 variables, got {problem.n_var}")
@@ -228,8 +239,13 @@ def grid_reference_front(
         return Xf[idx], Ff[idx], np.ptp(Ff, axis=0)
 
     Xc, Fc, f_range = front_of(X)
+    if len(Fc) == 0:
+        raise ValueError(
+            f"problem: no feasible point on the {n} x {n} grid over its bounds, so no "
+            "reference front (a finer grid, larger n, may find one)"
+        )
     n_eval = len(X)
-    if refine and len(Xc):
+    if refine:
         h = (xu - xl) / (n - 1)
         offs = np.linspace(-1.0, 1.0, refine)
         du, dv = np.meshgrid(offs * h[0], offs * h[1])
