@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.uavobs-installed
+# the demo needs the package alone; the other targets also the test and dask extras
+DEMO_STAMP := $(VENV)/.uavobs-demo-installed
 
 .PHONY: demo test bench reproduce lint clean
 
@@ -12,9 +14,14 @@ $(BIN)/python:
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[test,dask]"
-	touch $(STAMP)
+	touch $(STAMP) $(DEMO_STAMP)
 
-demo: $(STAMP)
+$(DEMO_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(DEMO_STAMP)
+
+demo: $(DEMO_STAMP)
 	$(BIN)/uavobs simulate --model moo1 --algorithm ncmowoa --seed 0 --out out/demo
 	$(BIN)/uavobs map --process-std 3,5,7 --out out/demo
 

@@ -290,3 +290,22 @@ def test_run_sweep_refuses_an_output_path_that_is_a_file(tmp_path):
     ):
         run_sweep(cells, path)
     assert path.read_text() == "not a folder"
+
+
+def test_a_dask_sweep_without_dask_says_how_to_install_it(tmp_path, monkeypatch):
+    # a missing optional package: one clear ImportError before any work, and the CLI says it
+    # in one line with exit 1 (it printed a ModuleNotFoundError traceback)
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails
+    message = 'scheduler: a dask cluster needs dask.distributed: pip install "uavobs[dask]"'
+    with pytest.raises(ImportError, match=re.escape(message)):
+        run_sweep(_cells(seeds=(0,)), tmp_path / "out", scheduler="tcp://127.0.0.1:8786")
+    assert not (tmp_path / "out").exists()
+    argv = ["reproduce", "--quick", "--seeds", "1", "--quiet"]
+    argv += ["--scheduler", "tcp://127.0.0.1:8786", "--out", str(tmp_path / "r")]
+    code = (
+        "import sys; sys.modules['dask.distributed'] = None; from uavobs.cli import main; "
+        f"sys.exit(main({argv!r}))"
+    )
+    err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert err.returncode == 1, err.stderr
+    assert err.stderr.strip().splitlines() == [f"uavobs: error: {message}"]

@@ -276,3 +276,26 @@ def test_local_optima_rate_counts_against_the_grid(short_run):
 def test_warm_start_must_be_a_bool():
     with pytest.raises(TypeError, match="warm_start: must be True or False, got 'yes'"):
         GradientPlanner(warm_start="yes")
+
+
+def test_a_casadi_without_its_ipopt_plugin_is_a_clear_import_error(short_run, monkeypatch):
+    # casadi 3.6.0's wheel cannot load IPOPT on a machine without libgfortran (found by a
+    # fresh-install review): a RuntimeError from deep inside nlpsol, now an ImportError saying
+    # which casadi works; any other nlpsol error is left as it is
+    import casadi
+
+    st = states_from_run(short_run, [0])[0]
+
+    def no_plugin(*args, **kwargs):
+        raise RuntimeError(".../casadi/core/plugin_interface.hpp:292: Plugin 'ipopt' is not found.")
+
+    monkeypatch.setattr(casadi, "nlpsol", no_plugin)
+    with pytest.raises(ImportError, match=r"cannot load its IPOPT plugin.*casadi>=3\.6\.7"):
+        GradientPlanner("separation").plan(st)
+
+    def other(*args, **kwargs):
+        raise RuntimeError("something else")
+
+    monkeypatch.setattr(casadi, "nlpsol", other)
+    with pytest.raises(RuntimeError, match="something else"):
+        GradientPlanner("separation").plan(st)

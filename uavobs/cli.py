@@ -457,9 +457,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except (UsageError, ValueError) as exc:  # bad input; anything else is a bug: traceback
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 2
-    # the machine, not the input (a full disk, a vanished folder), or a numerical failure
-    # of the run (FilterDivergence)
-    except (OSError, ArithmeticError) as exc:
+    # the machine, not the input (a full disk, a vanished folder, an optional package that is
+    # missing), or a numerical failure of the run (FilterDivergence)
+    except (OSError, ArithmeticError, ImportError) as exc:  # ImportError: an optional package
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

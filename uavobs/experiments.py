@@ -293,6 +293,19 @@ def run_cell(cell: Cell, out_dir: str) -> str:
     return cell_path(out_dir, cell)
 
 
+DASK_MISSING = 'scheduler: a dask cluster needs dask.distributed: pip install "uavobs[dask]"'
+"""The ImportError of a ``scheduler`` sweep without dask installed (the CLI says it in one line)."""
+
+
+def _dask_client():
+    """dask.distributed's (Client, as_completed), or an ImportError saying how to install it."""
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError as exc:
+        raise ImportError(DASK_MISSING) from exc
+    return Client, as_completed
+
+
 def run_sweep(
     cells: list[Cell],
     out_dir: str | os.PathLike,
@@ -317,6 +330,7 @@ def run_sweep(
                 "scheduler: must be an address host:port or tcp://host:port with a port in "
                 f"[1, 65535], or None for local processes, got {scheduler!r}"
             )
+        Client, as_completed = _dask_client()  # before any work: dask may not be installed
     out_dir = os.fspath(out_dir)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise ValueError(f"out_dir: must be a directory, {out_dir} is a file")
@@ -327,8 +341,6 @@ def run_sweep(
         progress(n_done, n_total)
     if todo:
         if scheduler is not None:
-            from dask.distributed import Client, as_completed
-
             try:
                 client = Client(scheduler)
             except (OSError, TimeoutError) as exc:

@@ -360,12 +360,21 @@ class StepModel:
         )
         if not with_f2:
             opts["ipopt.hessian_approximation"] = "exact"
-        S = ca.nlpsol(
-            f"step_{self.objective}_{n}_{int(with_f2)}",
-            "ipopt",
-            {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)},
-            opts,
-        )
+        try:
+            S = ca.nlpsol(
+                f"step_{self.objective}_{n}_{int(with_f2)}",
+                "ipopt",
+                {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)},
+                opts,
+            )
+        except RuntimeError as exc:
+            if "Plugin 'ipopt' is not found" not in str(exc):
+                raise
+            raise ImportError(
+                f"casadi {ca.__version__} cannot load its IPOPT plugin (a library it needs, such "
+                "as libgfortran, is missing); casadi >= 3.6.7 wheels bundle them: "
+                'pip install "casadi>=3.6.7"'
+            ) from exc
         self._solvers[key] = S
         return S
 

@@ -1,0 +1,59 @@
+"""Every third-party module the package imports is declared in pyproject.toml.
+
+A fresh-install review found ``moocore`` imported but not declared (pymoo 0.6.1 does not
+pull it in); this keeps the declared requirements in step with the code.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.metadata as md
+import re
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _imported_top_level_modules() -> set[str]:
+    names = set()
+    for path in (ROOT / "uavobs").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                names.update(a.name.partition(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.partition(".")[0])
+    return names - set(sys.stdlib_module_names) - {"uavobs", "__future__"}
+
+
+def _declared() -> tuple[set[str], set[str]]:
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+
+    def names(reqs):
+        return {re.split(r"[\s<>=!~;\[]", r, maxsplit=1)[0].lower() for r in reqs}
+
+    extras = set().union(*(names(v) for v in project["optional-dependencies"].values()))
+    return names(project["dependencies"]), extras
+
+
+def test_every_imported_package_is_declared():
+    required, extras = _declared()
+    dists = md.packages_distributions()
+    allowed = required | extras | ({"distributed"} if "dask" in extras else set())  # dask[..]
+    undeclared = {}
+    for module in sorted(_imported_top_level_modules()):
+        owners = {d.lower() for d in dists.get(module, [module])}
+        if not owners & allowed:
+            undeclared[module] = sorted(owners)
+    assert not undeclared, f"imported but not declared in pyproject.toml: {undeclared}"
+    # the sorting kernel imports moocore itself: it must be a requirement, not an extra
+    assert "moocore" in required
+
+
+def test_version_has_one_source():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    assert "version" not in project and "version" in project["dynamic"]
+    import uavobs
+
+    assert md.version("uavobs") == uavobs.__version__
