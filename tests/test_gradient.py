@@ -299,3 +299,77 @@ def test_a_casadi_without_its_ipopt_plugin_is_a_clear_import_error(short_run, mo
     monkeypatch.setattr(casadi, "nlpsol", other)
     with pytest.raises(RuntimeError, match="something else"):
         GradientPlanner("separation").plan(st)
+
+
+def test_pick_settles_near_ties_by_the_control_not_by_rounding():
+    from uavobs.gradient import TIE_RTOL, _pick
+
+    X = np.array([[40.0, 0.00348], [40.0, -0.00348], [30.0, 0.2]])
+    # a mirror pair: whichever is lower by rounding, the right turn (negative) is picked
+    for J in ([0.25, 0.25 + 4.4e-16, 0.9], [0.25 + 4.4e-16, 0.25, 0.9]):
+        assert _pick(X, np.array(J)) == 1
+    # outside the tolerance the better value wins; the second value settles ties of the first
+    assert _pick(X, np.array([0.25, 0.25 + 10 * TIE_RTOL, 0.9])) == 0
+    assert _pick(X, np.array([0.0, 0.0, 0.0]), np.array([3.0, 2.0, 1.0])) == 2
+    assert _pick(X[[2, 0]], np.zeros(2)) == 1  # then the least |turn rate|
+
+
+def test_moo2_loop_does_not_flip_with_a_nanometre_start(tmp_path):
+    # MOO2's step problem is mirror-symmetric about the line to the estimate: two copies reach
+    # a left and a right optimum equal to rounding, and argmin picked by the last bits. A
+    # start moved by +-1 nm (a review's case) gave localization ITAE 1.295 and 2.222 (x1e3)
+    # against 1.525; the tie rule makes the two mirror starts fly the same loop
+    runs = [
+        simulate(SC.replace(uav_start=(20.0, 20.0 + d)), GradientPlanner("moo2"), seed=0, steps=120)
+        for d in (1e-9, -1e-9)
+    ]
+    np.testing.assert_allclose(runs[0].controls, runs[1].controls, atol=1e-6)
+
+
+def test_payoff_skips_the_iterates_of_a_failed_call(short_run):
+    # a call stopped by max_iter returned its last iterate as the "minimiser" of f1 (f1* 0.81
+    # instead of 1.6e-15); a failed call's copies now go to the grid, as documented
+    st = states_from_run(short_run, [20])[0]
+    problem = st.problem("separation")
+    planner = GradientPlanner("moo2", method="epsilon", max_iter=4)
+    log = planner._new_log()
+    _, Fp, _ = planner.payoff(problem, log)
+    assert log["solver_failures"] == 2 and log["fallback"] == "grid"
+    grid = GradientPlanner("moo2", fallback_grid=21)._grid(problem)[1]
+    assert Fp[0, 0] == grid[:, 0].min()
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"starts": "ab"}, r"starts: must be an integer in \[0, 64\] or a sequence"),
+        ({"starts": [0.1, "x"]}, r"starts: must be an integer in \[0, 64\] or a sequence"),
+        ({"max_gap": "a"}, r"max_gap: must be a finite number > 0, got 'a'"),
+        ({"tol": -1.0}, r"tol: must be a finite number > 0, got -1.0"),
+        ({"tol": 0.0}, r"tol: must be a finite number > 0, got 0.0"),
+        ({"max_iter": True}, r"max_iter: must be an integer >= 1, got True"),
+        ({"n_refine": True}, r"n_refine: must be an integer >= 0, got True"),
+        ({"ipopt_options": [1]}, r"ipopt_options: must be a dict"),
+        ({"ipopt_options": {"bogus_option": 1}}, r"ipopt_options: .*No such IPOPT option: bogus"),
+        ({"ipopt_options": {"mu_init": -1.0}}, r'ipopt_options: .*"-1" is not a valid setting'),
+    ],
+)
+def test_gradient_planner_checks_its_settings_up_front(kwargs, message, capfd):
+    # each used to be a TypeError, a CasADi RuntimeError at the first plan, or (max_iter=True)
+    # a planner whose every solve failed
+    with pytest.raises(ValueError, match=message):
+        GradientPlanner("moo2", **kwargs)
+    assert capfd.readouterr().out == ""  # IPOPT's own explanation is in the error, not printed
+
+
+def test_analysis_helpers_check_their_arguments(short_run):
+    st = states_from_run(short_run, [1])
+    for call, message in [
+        (lambda: states_from_run(short_run, [1.7]), r"steps: each step must be an integer"),
+        (lambda: states_from_run(short_run, "12"), r"steps: must be a sequence of integer steps"),
+        (lambda: front_quality(st, n_grid=0), r"n_grid: must be an integer >= 2, got 0"),
+        (lambda: front_quality(st, n_grid=2.5), r"n_grid: must be an integer >= 2, got 2.5"),
+        (lambda: local_optima_rate(st, gap=float("nan")), r"gap: must be a finite number >= 0"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            call()

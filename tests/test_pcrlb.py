@@ -91,3 +91,21 @@ def test_bad_inputs():
         pcrlb(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="positions"):
         pcrlb(np.zeros((3, 3)), SC)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"P0": np.full((3, 3), np.inf)}, r"P0: expected a finite 3x3 matrix, got NaN or inf"),
+        ({"P0": np.diag([np.inf, 1.0, 1.0])}, r"P0: expected a finite 3x3 matrix, got NaN or inf"),
+        ({"Qx": np.eye(2)}, r"Qx: expected a finite 3x3 matrix, got shape \(2, 2\)"),
+        ({"R": "a"}, r"R: must be a finite number > 0, got 'a'"),
+        ({"R": np.array([1e-6, 2e-6])}, r"R: must be a finite number > 0"),
+        ({"R": 0.0}, r"R: must be a finite number > 0, got 0.0"),
+    ],
+)
+def test_bound_settings_are_checked(kwargs, message):
+    # an all-inf P0 gave an all-NaN bound without a word; diag(inf, 1, 1) a LinAlgError
+    positions = np.array([[20.0, 20.0], [21.0, 22.0], [22.0, 25.0]])
+    with pytest.raises(ValueError, match=message):
+        pcrlb(positions, Scenario.paper(), **kwargs)

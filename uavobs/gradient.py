@@ -31,7 +31,11 @@ which come from the ``StepState`` exactly as for the metaheuristics.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -40,7 +44,7 @@ from typing import Any
 import numpy as np
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_bool
+from uavobs._checks import check_bool, check_int, check_real
 from uavobs.estimation import RHO2_MIN
 from uavobs.observability import J_CAP, SERIES_P_MAX, SERIES_TOL, series_radius
 from uavobs.planners import (
@@ -79,6 +83,88 @@ G_MARGIN = 1e-7
 """IPOPT is asked for g >= G_MARGIN so that its returned control passes the numpy check
 g >= 0 (IPOPT relaxes constraint bounds by ``bound_relax_factor`` = 1e-8 and meets them to
 its tolerance; the margin is far below any g that matters, |g| ~ 0.01..0.4)."""
+
+
+TIE_RTOL = 1e-9
+"""Values within TIE_RTOL max(1, |best|) of the best count as a tie (`_pick`): IPOPT meets its
+optima to ~1e-8, and MOO2's step problem is mirror-symmetric about the line to the estimate
+whenever the bounds and barrier are inactive, so two copies often reach two optima whose
+values differ only by rounding, which differs between CPU models."""
+
+
+def _pick(X: np.ndarray, *values: np.ndarray) -> int:
+    """Index of the best of the controls X (n, 2): the least ``values[0]``, ties (TIE_RTOL)
+    by the least ``values[1]`` and so on, then by the least |turn rate|, the least turn rate
+    (a right turn), the least speed, and the first index. A near-tie is not settled by the
+    last bits of the values, so the pick is the same on every machine and a mirror pair of
+    optima gives the same turn whichever copy IPOPT meets a hair more closely."""
+    X = np.asarray(X, dtype=float)
+    idx = np.arange(len(X))
+    for v in values:
+        v = np.asarray(v, dtype=float)[idx]
+        best = v.min()
+        idx = idx[v <= best + TIE_RTOL * max(1.0, abs(best))]
+    order = np.lexsort((idx, X[idx, 0], X[idx, 1], np.abs(X[idx, 1])))
+    return int(idx[order[0]])
+
+
+def _check_ipopt_options(options: dict[str, Any]) -> None:
+    """Solve a one-variable problem with ``options`` (~1 ms) so that an option IPOPT or CasADi
+    refuses (an unknown name, a value out of range) is a ValueError here, naming
+    ``ipopt_options``, not a RuntimeError deep inside the first step."""
+    ca = _casadi()
+    x = ca.SX.sym("x")
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False}
+    opts.update(
+        {
+            k if "." in k or k in ("print_time", "error_on_fail", "jit") else f"ipopt.{k}": v
+            for k, v in options.items()
+        }
+    )
+    with _captured_stdout() as said:  # IPOPT explains a bad option on the C-level stdout
+        try:
+            S = ca.nlpsol("uavobs_probe", "ipopt", {"x": x, "f": (x - 1) ** 2}, opts)
+            S(x0=0.0)
+            status = str(S.stats().get("return_status", ""))
+            error = None
+        except RuntimeError as exc:
+            if "Plugin 'ipopt' is not found" in str(exc):
+                raise ImportError(_NO_IPOPT.format(ca.__version__)) from exc
+            error = str(exc)
+    if error is not None:
+        lines = [ln.strip() for ln in (said() + "\n" + error).splitlines() if ln.strip()]
+        why = next((ln for ln in lines if "option" in ln.lower()), lines[0] if lines else "")
+        raise ValueError(f"ipopt_options: CasADi/IPOPT refused them: {why}")
+    if status == "Invalid_Option":
+        raise ValueError(f"ipopt_options: IPOPT refused one of {sorted(options)} (Invalid_Option)")
+
+
+@contextlib.contextmanager
+def _captured_stdout():
+    """Capture what C code writes to file descriptor 1 in the block (not shown); yields a
+    function returning the text once the block is over. Python's own stdout is flushed first."""
+    text: list[str] = []
+    sys.stdout.flush()
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a notebook or a test's captured stdout
+        fd = 1
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), fd)
+        try:
+            yield lambda: "".join(text)
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            tmp.seek(0)
+            text.append(tmp.read().decode("utf-8", "replace"))
+
+
+_NO_IPOPT = (
+    "casadi {} cannot load its IPOPT plugin (a library it needs, such as libgfortran, is "
+    'missing); casadi >= 3.6.7 wheels bundle them: pip install "casadi>=3.6.7"'
+)
 
 
 def _casadi():
@@ -370,11 +456,7 @@ class StepModel:
         except RuntimeError as exc:
             if "Plugin 'ipopt' is not found" not in str(exc):
                 raise
-            raise ImportError(
-                f"casadi {ca.__version__} cannot load its IPOPT plugin (a library it needs, such "
-                "as libgfortran, is missing); casadi >= 3.6.7 wheels bundle them: "
-                'pip install "casadi>=3.6.7"'
-            ) from exc
+            raise ImportError(_NO_IPOPT.format(ca.__version__)) from exc
         self._solvers[key] = S
         return S
 
@@ -422,7 +504,9 @@ class GradientPlanner:
     it is solved by IPOPT (min f1, then min f2 as log f2, each multi-start: two more calls
     per step, ~2.5x the time). A range below ``DEGENERATE_RTOL`` max(1, |f*|) (a front that
     is one point in that objective) is replaced by max(1, |f*|). The control is the best
-    feasible copy (numpy-evaluated) of the weighted solve.
+    feasible copy (numpy-evaluated) of the weighted solve; copies within ``TIE_RTOL`` of
+    the best (e.g. a mirror pair of optima) are settled by the least |turn rate|, then the
+    right turn (`_pick`), not by rounding.
 
     ``method="epsilon"``: the IPOPT payoff table, then min f2 (as log f2 for MOO1/MOO2)
     s.t. f1 <= eps for ``n_epsilon`` - 1 values of eps from f1^N down to just above f1*
@@ -435,15 +519,18 @@ class GradientPlanner:
 
     Starts: ``starts`` spread starts in turn rate (an int: evenly inside the bounds at mid
     speed; or a sequence of turn rates [rad/s]) plus, with ``warm_start``, the previous
-    step's solution of the same role, with its multipliers. All copies go into one IPOPT
-    call (separable objective, block-diagonal KKT system).
+    step's solution of the same role (its point; its multipliers are passed too, but IPOPT
+    reads them only with ``ipopt_options={"warm_start_init_point": "yes"}``, which is not
+    the default). All copies go into one IPOPT call (separable objective, block-diagonal
+    KKT system).
 
     Every IPOPT call whose status is not in ``SUCCESS_STATUSES`` counts as a failure and
     is recovered from. ``weighted``: the best feasible point (in the weighted objective)
     among every copy's final iterate, the payoff minimisers and a ``fallback_grid`` x
     ``fallback_grid`` numpy grid. ``epsilon``: a failed eps solve's feasible iterates still
-    enter the front, an infeasible one is dropped; an empty front falls back to the grid's
-    feasible first front. A payoff minimiser no copy reached feasibly comes from the grid.
+    enter the front (candidates the decision rule may pick), an infeasible one is dropped;
+    an empty front falls back to the grid's feasible first front. A payoff minimiser that
+    no copy of a successful IPOPT call reached feasibly comes from the grid.
     ``Plan.info`` holds ``solver_failures``, ``statuses``, ``solve_times``, ``iterations``,
     ``ipopt_time``, ``fallback`` (None, "iterate" or "grid") and, for ``weighted``, the
     payoff table ``payoff_F``; the planner keeps running totals in ``stats``.
@@ -472,7 +559,16 @@ class GradientPlanner:
             raise ValueError(f"method: must be 'weighted' or 'epsilon', got {method!r}")
         if isinstance(starts, bool) or not (
             (isinstance(starts, int | np.integer) and 0 <= starts <= 64)
-            or (isinstance(starts, Sequence) and all(np.isfinite(s) for s in starts))
+            or (
+                isinstance(starts, Sequence)
+                and not isinstance(starts, str | bytes)
+                and all(
+                    isinstance(s, int | float | np.integer | np.floating)
+                    and not isinstance(s, bool)
+                    and math.isfinite(s)
+                    for s in starts
+                )
+            )
         ):
             raise ValueError(
                 f"starts: must be an integer in [0, 64] or a sequence of turn "
@@ -485,8 +581,13 @@ class GradientPlanner:
             raise ValueError(f"weights: expected two non-negative numbers, got {weights!r}")
         if not (isinstance(n_epsilon, int) and 2 <= n_epsilon <= 10_000):
             raise ValueError(f"n_epsilon: must be an integer in [2, 10000], got {n_epsilon!r}")
-        if not (isinstance(max_iter, int) and max_iter >= 1):
+        if isinstance(max_iter, bool) or not (isinstance(max_iter, int) and max_iter >= 1):
             raise ValueError(f"max_iter: must be an integer >= 1, got {max_iter!r}")
+        try:
+            tol = check_real("tol", tol, 0.0, low_open=True)
+            max_gap = check_real("max_gap", max_gap, 0.0, low_open=True)
+        except TypeError as exc:
+            raise ValueError(str(exc)) from None
         if not (isinstance(fallback_grid, int) and 2 <= fallback_grid <= 1001):
             raise ValueError(
                 f"fallback_grid: must be an integer in [2, 1001], got {fallback_grid!r}"
@@ -495,8 +596,12 @@ class GradientPlanner:
             raise ValueError(f"normalization: must be 'grid' or 'payoff', got {normalization!r}")
         if not (isinstance(norm_grid, int) and 2 <= norm_grid <= 1001):
             raise ValueError(f"norm_grid: must be an integer in [2, 1001], got {norm_grid!r}")
-        if not (max_gap > 0 and isinstance(n_refine, int) and n_refine >= 0):
-            raise ValueError("max_gap must be > 0 and n_refine an integer >= 0")
+        if isinstance(n_refine, bool) or not (isinstance(n_refine, int) and n_refine >= 0):
+            raise ValueError(f"n_refine: must be an integer >= 0, got {n_refine!r}")
+        if ipopt_options is not None and not isinstance(ipopt_options, dict):
+            raise ValueError(f"ipopt_options: must be a dict, got {ipopt_options!r}")
+        if ipopt_options:  # max_iter and tol are checked above
+            _check_ipopt_options({"max_iter": max_iter, "tol": tol, **ipopt_options})
         self.objective = objective
         self.method = method
         self.starts = (
@@ -647,8 +752,9 @@ class GradientPlanner:
         """Payoff table: (X (2, 2) minimisers of f1 and f2, F (2, 2)), plus all iterates.
 
         Two IPOPT calls (min f1; min f2, as log f2 for MOO1/MOO2), each over the warm start
-        and the spread starts. Failed or infeasible copies are skipped; a minimiser that no
-        copy reached feasibly is taken from the fallback grid.
+        and the spread starts. A call that fails (status not in ``SUCCESS_STATUSES``) and
+        infeasible copies are skipped; a minimiser that no copy of a successful call
+        reached feasibly is taken from the fallback grid. Near-ties are settled by `_pick`.
         """
         model = self.model(problem.scenario)
         params = model.params(problem)
@@ -669,16 +775,16 @@ class GradientPlanner:
             self._log(log, res)
             iterates.append(res.X)
             F, G = _evaluate(problem, res.X)
-            ok = G[:, 0] <= 0.0
+            ok = (G[:, 0] <= 0.0) & res.success  # a failed call's iterates are no minimisers
             if not ok.any():
                 Xg, Fg, _ = self._grid(problem)
-                i = int(np.lexsort((Fg[:, 1 - j], Fg[:, j]))[0])
+                i = _pick(Xg, Fg[:, j], Fg[:, 1 - j])
                 Xp[j], Fp[j] = Xg[i], Fg[i]
                 log["fallback"] = log["fallback"] or "grid"
                 continue
             cand = np.flatnonzero(ok)
             # lexicographic: best in objective j, ties broken by the other objective
-            i = int(cand[np.lexsort((F[cand, 1 - j], F[cand, j]))[0]])
+            i = int(cand[_pick(res.X[cand], F[cand, j], F[cand, 1 - j])])
             Xp[j], Fp[j] = res.X[i], F[i]
             self._remember(role, res, i)
         return Xp, Fp, iterates
@@ -771,8 +877,8 @@ class GradientPlanner:
         feas = G[:, 0] <= 0.0
         if feas.any():
             X, F = X[feas], F[feas]
-        i1 = int(np.lexsort((F[:, 1], F[:, 0]))[0])
-        i2 = int(np.lexsort((F[:, 0], F[:, 1]))[0])
+        i1 = _pick(X, F[:, 0], F[:, 1])
+        i2 = _pick(X, F[:, 1], F[:, 0])
         return X[[i1, i2]], F[[i1, i2]]
 
     def _plan_weighted(self, problem: StepProblem, log: dict[str, Any]) -> Plan:
@@ -790,7 +896,8 @@ class GradientPlanner:
         J = self.weighted_value(F, ideal, span)
         info = {"payoff_F": Fp}
         if res.success and feas.any():
-            i = int(np.flatnonzero(feas)[np.argmin(J[feas])])
+            cand = np.flatnonzero(feas)
+            i = int(cand[_pick(res.X[cand], J[cand])])
             self._remember("weighted", res, i)
             u, f = res.X[i], F[i]
         else:
@@ -802,7 +909,8 @@ class GradientPlanner:
             ok = Ga[:, 0] <= 0.0
             if ok.any():
                 Ja = self.weighted_value(Fa, ideal, span)
-                i = int(np.flatnonzero(ok)[np.argmin(Ja[ok])])
+                cand = np.flatnonzero(ok)
+                i = int(cand[_pick(Xa[cand], Ja[cand])])
                 log["fallback"] = "grid" if i >= len(Xa) - len(Xg) else "iterate"
                 u, f = Xa[i], Fa[i]
             else:
@@ -841,7 +949,8 @@ class GradientPlanner:
             # a point may exceed eps by IPOPT's tolerance; keep any feasible one (NDS later)
             ok = G[:, 0] <= 0.0
             if ok.any():
-                i = int(np.flatnonzero(ok)[np.argmin(F[ok, 1])])
+                cand = np.flatnonzero(ok)
+                i = int(cand[_pick(res.X[cand], F[cand, 1], F[cand, 0])])
                 pts_X.append(res.X[i])
                 pts_F.append(F[i])
                 return res.X[i]
@@ -894,6 +1003,18 @@ class GradientPlanner:
 
 
 # ------------------------------------------------------------------- front quality etc.
+def _check_grid_args(n_grid: Any, refine: Any = 0) -> None:
+    """``n_grid`` an integer >= 2 and ``refine`` 0 or an integer >= 2, as ValueErrors naming
+    them (``grid_reference_front`` would name its own ``n``)."""
+    try:
+        check_int("n_grid", n_grid, 2)
+        check_int("refine", refine, 0)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None
+    if refine == 1:
+        raise ValueError("refine: must be 0 (no finer pass) or an integer >= 2, got 1")
+
+
 def _problem_of(problem_or_state: StepProblem | StepState, objective: str) -> StepProblem:
     if isinstance(problem_or_state, StepProblem):
         return problem_or_state
@@ -952,6 +1073,7 @@ def front_quality(
     from uavobs.metrics import grid_reference_front, pymoo_indicators, reference_scale
     from uavobs.planners import ParetoPlanner
 
+    _check_grid_args(n_grid, refine)
     if planner is None:
         planner = GradientPlanner(objective=objective, method="epsilon", **planner_kwargs)
     hv_point = np.array([1.1, 1.1])
@@ -1027,6 +1149,11 @@ def local_optima_rate(
     """
     if start not in ("previous", "center", "straight"):
         raise ValueError(f"start: must be 'previous', 'center' or 'straight', got {start!r}")
+    _check_grid_args(n_grid)
+    try:
+        gap = check_real("gap", gap, 0.0)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None
     if planner is None:
         planner = GradientPlanner(objective=objective, weights=weights, starts=5, warm_start=False)
     w = np.asarray(planner.weights)
@@ -1093,7 +1220,11 @@ def states_from_run(run, steps: Sequence[int] | None = None) -> list[StepState]:
     sample_seeds = st["samples"].spawn(K)
     algo_seeds = np.random.default_rng(st["algorithm"]).integers(0, 2**31 - 1, size=K)
     out = []
+    if isinstance(steps, str | bytes):
+        raise ValueError(f"steps: must be a sequence of integer steps, got {steps!r}")
     for k in range(K) if steps is None else steps:
+        if isinstance(k, bool) or not isinstance(k, int | np.integer):
+            raise ValueError(f"steps: each step must be an integer in [0, {K - 1}], got {k!r}")
         k = int(k)
         if not 0 <= k < K:
             raise ValueError(f"steps: each step must be in [0, {K - 1}], got {k}")

@@ -21,9 +21,11 @@ bearings, so it is a reference curve, not a strict bound for every run.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from uavobs._checks import check_real
 from uavobs.estimation import is_spd, measurement_jacobian
 from uavobs.scenario import Scenario
 
@@ -69,11 +71,14 @@ def information_matrices(
     the scenario's EKF settings. Units: 1/m², 1/(m rad), 1/rad².
     """
     positions, sc = _positions_and_scenario(run_or_positions, scenario)
-    P0 = sc.P0 if P0 is None else np.asarray(P0, dtype=float)
-    Qx = np.diag(sc.state_process_noise) if Qx is None else np.asarray(Qx, dtype=float)
-    R = sc.R if R is None else float(R)
-    if P0.shape != (3, 3) or Qx.shape != (3, 3):
-        raise ValueError("P0 and Qx: expected 3x3 matrices")
+    P0 = sc.P0 if P0 is None else _matrix("P0", P0)
+    Qx = np.diag(sc.state_process_noise) if Qx is None else _matrix("Qx", Qx)
+    if R is not None:
+        try:
+            R = check_real("R", R, 0.0, low_open=True)
+        except TypeError as exc:
+            raise ValueError(f"{exc} (a variance [rad²])") from None
+    R = sc.R if R is None else R
     if not is_spd(P0):
         raise ValueError("P0: must be symmetric positive definite (the bound starts at P0^-1)")
     if not is_spd(Qx, semi=True):
@@ -90,6 +95,19 @@ def information_matrices(
         prior = J[k] if static else np.linalg.inv(np.linalg.inv(J[k]) + Qx)
         J[k + 1] = prior + info[k]
     return 0.5 * (J + np.transpose(J, (0, 2, 1)))
+
+
+def _matrix(name: str, value: Any) -> np.ndarray:
+    """``value`` as a finite 3x3 float matrix, else a ValueError naming it."""
+    try:
+        m = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a 3x3 matrix of numbers, got {value!r}") from None
+    if m.shape != (3, 3):
+        raise ValueError(f"{name}: expected a finite 3x3 matrix, got shape {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise ValueError(f"{name}: expected a finite 3x3 matrix, got NaN or inf entries")
+    return m
 
 
 def pcrlb(run_or_positions, scenario: Scenario | None = None, **kwargs) -> np.ndarray:
@@ -120,9 +138,16 @@ def rmse_ratio(runs: Sequence, component: str = "localization") -> np.ndarray:
         sqrt(mean_r ||e_k^(r)||²) / sqrt(mean_r tr B_k^(r))
 
     with e the target-position error [m] (``component="localization"``, tr over the 2x2
-    position block) or the bias error [rad] (``"bias"``, B[2, 2]). The bound holds for the
-    conditional MSE of each trajectory, so it also holds for their mean: a ratio near 1
-    means an efficient estimator, below 1 only by Monte Carlo noise.
+    position block) or the bias error [rad] (``"bias"``, B[2, 2]).
+
+    The bound is Bayesian: with J_0 = P0^-1 it bounds the MSE averaged over the prior, so a
+    ratio near 1 means an efficient estimator, and a ratio below 1 means Monte Carlo noise,
+    only when each run's initial error is a draw from N(0, P0)
+    (``simulate(initial_estimate="random")``). Runs that all start from one fixed estimate
+    (the paper's) share one initial error, and the ratio then says how that error decays
+    relative to the bound: at k = 0 it is |x_0 - x| / sqrt(tr P0) (1.33 in localization
+    for the paper's start, 0.87 for its bias), and it can stay below 1 without any
+    estimator beating the bound.
     """
     if component not in ("localization", "bias"):
         raise ValueError(f"component: must be 'localization' or 'bias', got {component!r}")

@@ -350,9 +350,13 @@ def gradient_section(
     lines += [
         "### RMSE / PCRLB (Monte Carlo, each run's own bound)",
         "",
-        "sqrt(mean_r e_k²) / sqrt(mean_r tr B_k): 1 is an efficient estimator; the "
-        "bound is the posterior Cramér-Rao bound along each executed trajectory with "
-        "J_0 = P0^-1 (`uavobs.pcrlb`).",
+        "sqrt(mean_r e_k²) / sqrt(mean_r tr B_k), the bound being the posterior "
+        "Cramér-Rao bound along each executed trajectory with J_0 = P0^-1 "
+        "(`uavobs.pcrlb`). The bound averages over initial errors drawn from N(0, P0); "
+        "these runs all start from the paper's one fixed estimate (ratio 1.33 at k = 0), "
+        "so the ratio shows how that start's error decays against the bound, and 1 is "
+        "not the efficiency line here (`simulate(initial_estimate='random')` runs would "
+        "make it one).",
         "",
         "| planner | k = 10 | k = 50 | k = 150 | final | mean over k >= 10 |",
         "|---|---|---|---|---|---|",
