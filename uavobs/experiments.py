@@ -3,7 +3,8 @@
 Each cell is one closed-loop run, saved as its own result file (``Run.save``, atomic), so a
 sweep killed part-way and started again recomputes only the missing cells. A cell's result
 depends only on its scenario, planner spec and seed: the same seed gives identical results
-whichever backend and worker ran it.
+whichever backend and worker ran it. A saved cell is reused whatever uavobs version computed
+it: after a change that moves results, sweep into a fresh folder.
 """
 
 from __future__ import annotations
