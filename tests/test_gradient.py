@@ -312,6 +312,13 @@ def test_pick_settles_near_ties_by_the_control_not_by_rounding():
     assert _pick(X, np.array([0.25, 0.25 + 10 * TIE_RTOL, 0.9])) == 0
     assert _pick(X, np.array([0.0, 0.0, 0.0]), np.array([3.0, 2.0, 1.0])) == 2
     assert _pick(X[[2, 0]], np.zeros(2)) == 1  # then the least |turn rate|
+    # the mirror pair of MOO3's step 0, whose |turn rates| differ by rounding (2.5e-17 one way
+    # for the paper's start, 1.2e-16 the other way for a start 1e-12 m off): the right turn
+    for pair in (
+        [[39.99999906052548, -3.4481730309534387e-03], [39.99999906052548, 3.4481730309534639e-03]],
+        [[39.99999906052548, -3.4481730309534812e-03], [39.99999906052548, 3.4481730309533576e-03]],
+    ):
+        assert _pick(np.array(pair), np.zeros(2)) == 0
 
 
 def test_moo2_loop_does_not_flip_with_a_nanometre_start(tmp_path):
@@ -319,11 +326,15 @@ def test_moo2_loop_does_not_flip_with_a_nanometre_start(tmp_path):
     # a left and a right optimum equal to rounding, and argmin picked by the last bits. A
     # start moved by +-1 nm (a review's case) gave localization ITAE 1.295 and 2.222 (x1e3)
     # against 1.525; the tie rule makes the two mirror starts fly the same loop
-    runs = [
-        simulate(SC.replace(uav_start=(20.0, 20.0 + d)), GradientPlanner("moo2"), seed=0, steps=120)
-        for d in (1e-9, -1e-9)
-    ]
-    np.testing.assert_allclose(runs[0].controls, runs[1].controls, atol=1e-6)
+    for model in ("moo2", "moo3"):
+        runs = [
+            simulate(
+                SC.replace(uav_start=(20.0, 20.0 + d)), GradientPlanner(model), seed=0, steps=60
+            )
+            for d in (0.0, 1e-9, -1e-9, -1e-12)
+        ]
+        for other in runs[1:]:
+            np.testing.assert_allclose(runs[0].controls, other.controls, atol=1e-6)
 
 
 def test_payoff_skips_the_iterates_of_a_failed_call(short_run):

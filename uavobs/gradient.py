@@ -92,20 +92,28 @@ whenever the bounds and barrier are inactive, so two copies often reach two opti
 values differ only by rounding, which differs between CPU models."""
 
 
+CONTROL_TOL = 1e-7
+"""Controls closer than this [m/s, rad/s] count as equal in `_pick`'s control keys: IPOPT meets
+its optima to ~1e-8, and the two turns of a mirror pair differ in |turn rate| by rounding."""
+
+
 def _pick(X: np.ndarray, *values: np.ndarray) -> int:
     """Index of the best of the controls X (n, 2): the least ``values[0]``, ties (TIE_RTOL)
     by the least ``values[1]`` and so on, then by the least |turn rate|, the least turn rate
-    (a right turn), the least speed, and the first index. A near-tie is not settled by the
-    last bits of the values, so the pick is the same on every machine and a mirror pair of
-    optima gives the same turn whichever copy IPOPT meets a hair more closely."""
+    (a right turn), the least speed (each up to CONTROL_TOL), and the first index. A
+    near-tie is not settled by the last bits of the values or of the controls, so the pick is
+    the same on every machine and a mirror pair of optima gives the right turn whichever copy
+    IPOPT meets a hair more closely."""
     X = np.asarray(X, dtype=float)
     idx = np.arange(len(X))
     for v in values:
         v = np.asarray(v, dtype=float)[idx]
         best = v.min()
         idx = idx[v <= best + TIE_RTOL * max(1.0, abs(best))]
-    order = np.lexsort((idx, X[idx, 0], X[idx, 1], np.abs(X[idx, 1])))
-    return int(idx[order[0]])
+    for key in (np.abs(X[:, 1]), X[:, 1], X[:, 0]):
+        k = key[idx]
+        idx = idx[k <= k.min() + CONTROL_TOL]
+    return int(idx[0])
 
 
 def _check_ipopt_options(options: dict[str, Any]) -> None:
