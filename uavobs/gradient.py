@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_bool, check_int, check_real
+from uavobs._checks import check_bool, check_real
 from uavobs.estimation import RHO2_MIN
 from uavobs.observability import J_CAP, SERIES_P_MAX, SERIES_TOL, series_radius
 from uavobs.planners import (
@@ -120,24 +120,14 @@ def _check_ipopt_options(options: dict[str, Any]) -> None:
     """Solve a one-variable problem with ``options`` (~1 ms) so that an option IPOPT or CasADi
     refuses (an unknown name, a value out of range) is a ValueError here, naming
     ``ipopt_options``, not a RuntimeError deep inside the first step."""
-    ca = _casadi()
-    x = ca.SX.sym("x")
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False}
-    opts.update(
-        {
-            k if "." in k or k in ("print_time", "error_on_fail", "jit") else f"ipopt.{k}": v
-            for k, v in options.items()
-        }
-    )
+    x = _casadi().SX.sym("x")
     with _captured_stdout() as said:  # IPOPT explains a bad option on the C-level stdout
         try:
-            S = ca.nlpsol("uavobs_probe", "ipopt", {"x": x, "f": (x - 1) ** 2}, opts)
+            S = _nlpsol("uavobs_probe", {"x": x, "f": (x - 1) ** 2}, _nlpsol_options(options))
             S(x0=0.0)
             status = str(S.stats().get("return_status", ""))
             error = None
         except RuntimeError as exc:
-            if "Plugin 'ipopt' is not found" in str(exc):
-                raise ImportError(_NO_IPOPT.format(ca.__version__)) from exc
             error = str(exc)
     if error is not None:
         lines = [ln.strip() for ln in (said() + "\n" + error).splitlines() if ln.strip()]
@@ -167,6 +157,30 @@ def _captured_stdout():
             os.close(saved)
             tmp.seek(0)
             text.append(tmp.read().decode("utf-8", "replace"))
+
+
+def _nlpsol_options(options: dict[str, Any]) -> dict[str, Any]:
+    """CasADi nlpsol options: IPOPT silent, failures returned (not raised), then ``options``
+    (a bare name is an IPOPT option and gets the "ipopt." prefix; CasADi's own keep theirs)."""
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False}
+    opts.update(
+        {
+            k if "." in k or k in ("print_time", "error_on_fail", "jit") else f"ipopt.{k}": v
+            for k, v in options.items()
+        }
+    )
+    return opts
+
+
+def _nlpsol(name: str, nlp: dict[str, Any], opts: dict[str, Any]):
+    """``casadi.nlpsol(name, "ipopt", nlp, opts)``, a missing IPOPT plugin an ImportError."""
+    ca = _casadi()
+    try:
+        return ca.nlpsol(name, "ipopt", nlp, opts)
+    except RuntimeError as exc:
+        if "Plugin 'ipopt' is not found" not in str(exc):
+            raise
+        raise ImportError(_NO_IPOPT.format(ca.__version__)) from exc
 
 
 _NO_IPOPT = (
@@ -440,31 +454,14 @@ class StepModel:
                 obj = obj + a[0] * f1
             gs.append(g)
             f1s.append(f1)
-        opts = {
-            "ipopt.print_level": 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "error_on_fail": False,
-        }
-        opts.update(
-            {
-                k if "." in k or k in ("print_time", "error_on_fail", "jit") else f"ipopt.{k}": v
-                for k, v in self.ipopt_options.items()
-            }
-        )
+        opts = _nlpsol_options(self.ipopt_options)
         if not with_f2:
             opts["ipopt.hessian_approximation"] = "exact"
-        try:
-            S = ca.nlpsol(
-                f"step_{self.objective}_{n}_{int(with_f2)}",
-                "ipopt",
-                {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)},
-                opts,
-            )
-        except RuntimeError as exc:
-            if "Plugin 'ipopt' is not found" not in str(exc):
-                raise
-            raise ImportError(_NO_IPOPT.format(ca.__version__)) from exc
+        S = _nlpsol(
+            f"step_{self.objective}_{n}_{int(with_f2)}",
+            {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)},
+            opts,
+        )
         self._solvers[key] = S
         return S
 
@@ -1014,13 +1011,12 @@ class GradientPlanner:
 def _check_grid_args(n_grid: Any, refine: Any = 0) -> None:
     """``n_grid`` an integer >= 2 and ``refine`` 0 or an integer >= 2, as ValueErrors naming
     them (``grid_reference_front`` would name its own ``n``)."""
+    from uavobs.metrics import check_grid_resolution
+
     try:
-        check_int("n_grid", n_grid, 2)
-        check_int("refine", refine, 0)
+        check_grid_resolution(n_grid, refine, n_name="n_grid")
     except TypeError as exc:
         raise ValueError(str(exc)) from None
-    if refine == 1:
-        raise ValueError("refine: must be 0 (no finer pass) or an integer >= 2, got 1")
 
 
 def _problem_of(problem_or_state: StepProblem | StepState, objective: str) -> StepProblem:

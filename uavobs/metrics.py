@@ -194,6 +194,17 @@ def itae(e: ArrayLike, dt: float, t: ArrayLike | None = None, t0: float = 0.0) -
     return float(np.sum(times * np.abs(e)) * dt)
 
 
+def check_grid_resolution(n: Any, refine: Any, n_name: str = "n") -> tuple[int, int]:
+    """(n, refine) of a `grid_reference_front` call: ``n`` an integer >= 2, ``refine`` 0 (no
+    finer pass) or an integer >= 2 (``linspace(-1, 1, 1)`` would step one cell down-left
+    only); a TypeError (not an integer) or ValueError naming the field (``n_name`` for n)."""
+    n = check_int(n_name, n, 2)
+    refine = check_int("refine", refine, 0)
+    if refine == 1:
+        raise ValueError("refine: must be 0 (no finer pass) or an integer >= 2, got 1")
+    return n, refine
+
+
 def grid_reference_front(
     problem, n: int = 401, refine: int = 11, chunk: int = 20000
 ) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -210,10 +221,7 @@ def grid_reference_front(
     (points per evaluation call) an integer >= 1; a grid with no feasible point is a
     ValueError, as there is no front to score against.
     """
-    n = check_int("n", n, 2)
-    refine = check_int("refine", refine, 0)
-    if refine == 1:
-        raise ValueError("refine: must be 0 (no finer pass) or an integer >= 2, got 1")
+    n, refine = check_grid_resolution(n, refine)
     chunk = check_int("chunk", chunk, 1)
     xl, xu = np.asarray(problem.xl, dtype=float), np.asarray(problem.xu, dtype=float)
     if problem.n_var != 2:
