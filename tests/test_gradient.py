@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import pickle
+import sys
 
 import numpy as np
 import pytest
@@ -355,7 +356,8 @@ def test_payoff_skips_the_iterates_of_a_failed_call(short_run):
     [
         ({"starts": "ab"}, r"starts: must be an integer in \[0, 64\] or a sequence"),
         ({"starts": [0.1, "x"]}, r"starts: must be an integer in \[0, 64\] or a sequence"),
-        ({"max_gap": "a"}, r"max_gap: must be a finite number > 0, got 'a'"),
+        ({"max_gap": "a"}, r"max_gap: must be a number > 0 \(inf: no bisection\), got 'a'"),
+        ({"max_gap": 0.0}, r"max_gap: must be a number > 0 \(inf: no bisection\), got 0.0"),
         ({"tol": -1.0}, r"tol: must be a finite number > 0, got -1.0"),
         ({"tol": 0.0}, r"tol: must be a finite number > 0, got 0.0"),
         ({"max_iter": True}, r"max_iter: must be an integer >= 1, got True"),
@@ -384,3 +386,40 @@ def test_analysis_helpers_check_their_arguments(short_run):
     ]:
         with pytest.raises(ValueError, match=message):
             call()
+
+
+def test_the_option_probe_keeps_ipopts_reason_whatever_stdout_is(capsys, monkeypatch):
+    # CasADi prints IPOPT's explanation through sys.stdout: with a replaced sys.stdout (pytest's
+    # capsys, a notebook, a log file) an fd-level capture missed it and it leaked out; and
+    # threads probing at once left fd 1 on a deleted temporary file (found by review)
+    import io
+    import threading
+
+    with pytest.raises(ValueError, match=r'"-1" is not a valid setting for Option: mu_init'):
+        GradientPlanner("moo2", ipopt_options={"mu_init": -1.0})
+    assert capsys.readouterr().out == ""
+    monkeypatch.setattr(sys, "stdout", None)  # pythonw, or a closed stdout
+    GradientPlanner("moo2", ipopt_options={"mu_init": 0.1})
+    assert sys.stdout is None
+    monkeypatch.undo()
+    log = io.StringIO()
+    monkeypatch.setattr(sys, "stdout", log)
+    errors = []
+
+    def probe():
+        for _ in range(10):
+            try:
+                GradientPlanner("moo2", ipopt_options={"mu_init": -1.0})
+            except ValueError as exc:
+                errors.append("is not a valid setting" in str(exc))
+
+    threads = [threading.Thread(target=probe) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sys.stdout is log and log.getvalue() == "" and errors == [True] * 40
+
+
+def test_max_gap_may_be_infinite():
+    assert GradientPlanner("moo2", method="epsilon", max_gap=math.inf).max_gap == math.inf

@@ -47,8 +47,15 @@ def test_every_imported_package_is_declared():
         if not owners & allowed:
             undeclared[module] = sorted(owners)
     assert not undeclared, f"imported but not declared in pyproject.toml: {undeclared}"
-    # the sorting kernel imports moocore itself: it must be a requirement, not an extra
+    # the sorting kernel imports moocore itself: it must be a requirement, not an extra, and
+    # at least 0.1.9: 0.1.7 and 0.1.8 number fronts from 1, and front 0 came out empty
     assert "moocore" in required
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    (spec,) = [r for r in project["dependencies"] if r.startswith("moocore")]
+    assert spec == "moocore>=0.1.9"
+    from moocore import pareto_rank
+
+    assert pareto_rank([[0.0, 1.0], [1.0, 0.0], [2.0, 2.0]]).tolist() == [0, 0, 1]
 
 
 def test_version_has_one_source():

@@ -109,3 +109,9 @@ def test_bound_settings_are_checked(kwargs, message):
     positions = np.array([[20.0, 20.0], [21.0, 22.0], [22.0, 25.0]])
     with pytest.raises(ValueError, match=message):
         pcrlb(positions, Scenario.paper(), **kwargs)
+
+
+def test_a_zero_dimensional_r_is_one_number():
+    positions = np.array([[20.0, 20.0], [21.0, 22.0], [22.0, 25.0]])
+    sc = Scenario.paper()
+    np.testing.assert_array_equal(pcrlb(positions, sc, R=np.array(sc.R)), pcrlb(positions, sc))

@@ -32,10 +32,9 @@ which come from the ``StepState`` exactly as for the metaheuristics.
 from __future__ import annotations
 
 import contextlib
+import io
 import math
-import os
-import sys
-import tempfile
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -121,7 +120,10 @@ def _check_ipopt_options(options: dict[str, Any]) -> None:
     refuses (an unknown name, a value out of range) is a ValueError here, naming
     ``ipopt_options``, not a RuntimeError deep inside the first step."""
     x = _casadi().SX.sym("x")
-    with _captured_stdout() as said:  # IPOPT explains a bad option on the C-level stdout
+    said = io.StringIO()
+    # IPOPT explains a bad option through CasADi's Python print, i.e. sys.stdout: kept for the
+    # error instead of printed (other threads' prints in this ~1 ms land there too)
+    with _PROBE_LOCK, contextlib.redirect_stdout(said):
         try:
             S = _nlpsol("uavobs_probe", {"x": x, "f": (x - 1) ** 2}, _nlpsol_options(options))
             S(x0=0.0)
@@ -130,33 +132,15 @@ def _check_ipopt_options(options: dict[str, Any]) -> None:
         except RuntimeError as exc:
             error = str(exc)
     if error is not None:
-        lines = [ln.strip() for ln in (said() + "\n" + error).splitlines() if ln.strip()]
+        lines = [ln.strip() for ln in (said.getvalue() + "\n" + error).splitlines() if ln.strip()]
         why = next((ln for ln in lines if "option" in ln.lower()), lines[0] if lines else "")
         raise ValueError(f"ipopt_options: CasADi/IPOPT refused them: {why}")
     if status == "Invalid_Option":
         raise ValueError(f"ipopt_options: IPOPT refused one of {sorted(options)} (Invalid_Option)")
 
 
-@contextlib.contextmanager
-def _captured_stdout():
-    """Capture what C code writes to file descriptor 1 in the block (not shown); yields a
-    function returning the text once the block is over. Python's own stdout is flushed first."""
-    text: list[str] = []
-    sys.stdout.flush()
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # a notebook or a test's captured stdout
-        fd = 1
-    saved = os.dup(fd)
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        os.dup2(tmp.fileno(), fd)
-        try:
-            yield lambda: "".join(text)
-        finally:
-            os.dup2(saved, fd)
-            os.close(saved)
-            tmp.seek(0)
-            text.append(tmp.read().decode("utf-8", "replace"))
+_PROBE_LOCK = threading.Lock()
+"""Serialises `_check_ipopt_options`: its stdout redirection is process-wide."""
 
 
 def _nlpsol_options(options: dict[str, Any]) -> dict[str, Any]:
@@ -590,9 +574,12 @@ class GradientPlanner:
             raise ValueError(f"max_iter: must be an integer >= 1, got {max_iter!r}")
         try:
             tol = check_real("tol", tol, 0.0, low_open=True)
-            max_gap = check_real("max_gap", max_gap, 0.0, low_open=True)
         except TypeError as exc:
             raise ValueError(str(exc)) from None
+        if isinstance(max_gap, bool) or not (
+            isinstance(max_gap, int | float | np.integer | np.floating) and max_gap > 0
+        ):  # inf allowed: no bisection
+            raise ValueError(f"max_gap: must be a number > 0 (inf: no bisection), got {max_gap!r}")
         if not (isinstance(fallback_grid, int) and 2 <= fallback_grid <= 1001):
             raise ValueError(
                 f"fallback_grid: must be an integer in [2, 1001], got {fallback_grid!r}"

@@ -74,6 +74,8 @@ def information_matrices(
     P0 = sc.P0 if P0 is None else _matrix("P0", P0)
     Qx = np.diag(sc.state_process_noise) if Qx is None else _matrix("Qx", Qx)
     if R is not None:
+        if isinstance(R, np.ndarray) and R.ndim == 0:
+            R = R.item()  # a 0-d array is one number
         try:
             R = check_real("R", R, 0.0, low_open=True)
         except TypeError as exc:
