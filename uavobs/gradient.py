@@ -34,6 +34,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import numbers
 import threading
 import time
 from collections.abc import Sequence
@@ -141,6 +142,11 @@ def _check_ipopt_options(options: dict[str, Any]) -> None:
 
 _PROBE_LOCK = threading.Lock()
 """Serialises `_check_ipopt_options`: its stdout redirection is process-wide."""
+
+
+def _is_number(value: Any) -> bool:
+    """A real number (Python or numpy), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _nlpsol_options(options: dict[str, Any]) -> dict[str, Any]:
@@ -551,12 +557,7 @@ class GradientPlanner:
             or (
                 isinstance(starts, Sequence)
                 and not isinstance(starts, str | bytes)
-                and all(
-                    isinstance(s, int | float | np.integer | np.floating)
-                    and not isinstance(s, bool)
-                    and math.isfinite(s)
-                    for s in starts
-                )
+                and all(_is_number(s) and math.isfinite(s) for s in starts)
             )
         ):
             raise ValueError(
@@ -576,9 +577,7 @@ class GradientPlanner:
             tol = check_real("tol", tol, 0.0, low_open=True)
         except TypeError as exc:
             raise ValueError(str(exc)) from None
-        if isinstance(max_gap, bool) or not (
-            isinstance(max_gap, int | float | np.integer | np.floating) and max_gap > 0
-        ):  # inf allowed: no bisection
+        if not (_is_number(max_gap) and max_gap > 0):  # inf allowed: no bisection
             raise ValueError(f"max_gap: must be a number > 0 (inf: no bisection), got {max_gap!r}")
         if not (isinstance(fallback_grid, int) and 2 <= fallback_grid <= 1001):
             raise ValueError(
