@@ -274,8 +274,9 @@ def test_write_set_lands_whole_or_not_at_all(tmp_path, monkeypatch):
             raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(os, "fsync", failing_fsync)
-    with pytest.raises(OSError, match="No space"):
+    with pytest.raises(OSError, match="No space") as info:
         atomic_write_files({a: "new a", b: "new b"})
+    assert info.value.errno == 28 and info.value.filename == str(b)  # names the file
     monkeypatch.undo()
     assert (a.read_text(), b.read_text()) == ("old a", "old b")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]  # no .tmp left

@@ -106,6 +106,18 @@ def test_bad_field_message_gives_range():
         Scenario(speed_bounds=(40, 10))
 
 
+def test_rejected_angle_is_not_shown_rounded_into_its_range():
+    # six digits would show 90.00000000000001 deg as "90 deg", which the range allows
+    with pytest.raises(
+        ValueError, match=r"got 90\.00000000000001 deg \(= 1\.5707963267948968 rad\)"
+    ):
+        Scenario.from_dict({"bias": 90.00000000000001}, degrees=True)
+    with pytest.raises(ValueError, match=r"got -360\.00000000000006 deg/s"):
+        Scenario.from_dict({"turn_rate_bounds": [-360.00000000000006, 1]}, degrees=True)
+    with pytest.raises(ValueError, match=r"got 95 deg \(= 1\.65806 rad\)$"):  # six digits
+        Scenario.from_dict({"bias": 95}, degrees=True)
+
+
 @pytest.mark.parametrize(
     "text,match",
     [

@@ -63,11 +63,17 @@ def atomic_write_files(files: dict[str, bytes | str]) -> None:
                 dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp"
             )
             staged.append((tmp, path))
-            os.chmod(tmp, 0o666 & ~_UMASK)
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
+            try:
+                os.chmod(tmp, 0o666 & ~_UMASK)
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(data)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                if exc.filename is not None:
+                    raise
+                # a write's error (a full disk, a quota) carries no file name: name the target
+                raise OSError(exc.errno, exc.strerror, path) from exc
         with _signals_held():
             while staged:
                 tmp, path = staged[0]

@@ -69,20 +69,35 @@ def _check_real(
         v = float(v)
     except OverflowError:  # an int too large for a float
         raise ValueError(f"{name}: must be finite{rng and ' and in ' + rng}, got {v}") from None
-    shown = _show_angle(v, per_second) if angle else f"{v}"
     if not math.isfinite(v):
         raise ValueError(f"{name}: must be finite{rng and ' and in ' + rng}, got {v}")
-    if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise ValueError(f"{name}: must be in {rng}, got {shown}")
-    if hi is not None and (v > hi or (hi_open and v == hi)):
+
+    def inside(x: float) -> bool:
+        return not (
+            (lo is not None and (x < lo or (lo_open and x == lo)))
+            or (hi is not None and (x > hi or (hi_open and x == hi)))
+        )
+
+    if not inside(v):
+        shown = f"{v}"
+        if angle:
+            # six digits, unless they round the value into the range (90.00000000000001 deg
+            # would be shown as an allowed 90 deg): then every digit
+            short = not (
+                inside(float(f"{v:.6g}")) or inside(math.radians(float(f"{math.degrees(v):.6g}")))
+            )
+            shown = _show_angle(v, per_second, shortest=not short)
         raise ValueError(f"{name}: must be in {rng}, got {shown}")
     return v
 
 
-def _show_angle(v: float, per_second: bool = False) -> str:
+def _show_angle(v: float, per_second: bool = False, shortest: bool = False) -> str:
     """An angle (or, ``per_second``, a turn rate) given in radians, as the user may have
-    written it in either unit."""
+    written it in either unit: to six significant digits, or (``shortest``) every digit
+    that tells the value apart."""
     rate = "/s" if per_second else ""
+    if shortest:
+        return f"{math.degrees(v)!r} deg{rate} (= {v!r} rad{rate})"
     return f"{math.degrees(v):.6g} deg{rate} (= {v:.6g} rad{rate})"
 
 
