@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.problem import Problem
 from pymoo.operators.repair.rounding import RoundingRepair
 from pymoo.optimize import minimize
@@ -538,5 +539,17 @@ def test_a_misspelt_keyword_is_a_type_error_not_ignored(cls):
 @pytest.mark.parametrize("termination, field", [(("n_gen", 0), "n_gen"), (("n_eval", 0), "n_eval")])
 def test_a_termination_that_allows_nothing_is_a_clear_error(cls, termination, field):
     # pymoo (NSGA-II too) raises a ZeroDivisionError at the first update
-    with pytest.raises(ValueError, match=f"termination: {field} must be >= 1"):
+    with pytest.raises(ValueError, match=f"termination: {field} must be > 0"):
         minimize(get_problem("zdt1", n_var=4), cls(pop_size=10), termination, seed=1)
+
+
+@pytest.mark.parametrize("cls", OURS)
+@pytest.mark.parametrize("termination", [("n_gen", 0.5), ("n_eval", 0.5)])
+def test_a_fractional_limit_below_one_stops_after_the_initial_population(cls, termination):
+    # pymoo's own algorithms accept it and stop there (review: ours raised)
+    res = minimize(get_problem("zdt1", n_var=4), cls(pop_size=10), termination, seed=1)
+    ref = minimize(get_problem("zdt1", n_var=4), NSGA2(pop_size=10), termination, seed=1)
+    assert res.algorithm.n_gen == ref.algorithm.n_gen  # pymoo's counter: 2 after one step
+    assert res.algorithm.evaluator.n_eval == ref.algorithm.evaluator.n_eval == 10
+    one = minimize(get_problem("zdt1", n_var=4), cls(pop_size=10), ("n_gen", 1), seed=1)
+    np.testing.assert_array_equal(res.F, one.F)  # the same run as ("n_gen", 1)

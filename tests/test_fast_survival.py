@@ -19,10 +19,10 @@ def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
     )  # NaN payloads and the sign of zero included
 
 
-def _fronts(seed: int, n_cases: int):
+def _fronts(seed: int, n_cases: int, max_m: int = 5):
     rng = np.random.default_rng(seed)
     for case in range(n_cases):
-        n, m = int(rng.integers(1, 130)), int(rng.integers(1, 6))
+        n, m = int(rng.integers(1, 130)), int(rng.integers(1, max_m + 1))
         F = rng.random((n, m))
         kind = case % 5
         if kind == 1:  # ties and copies
@@ -47,6 +47,26 @@ def test_equals_pymoo_cd_bit_for_bit(seed):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # inf - inf, as in pymoo
         for F in _fronts(seed, 600):
+            assert _same_bits(crowding_distance(F), pymoo_cd.do(F)), F
+
+
+def test_equals_pymoo_cd_bit_for_bit_with_many_objectives():
+    # from 8 objectives numpy sums a contiguous row in another order than a strided one; the
+    # kernel summed a transposed view and was 1e-17 off in 130-193 of 300 fronts (review)
+    F = np.array(
+        [
+            [0.3, 0.0, 0.6, 0.3, 0.3, 0.2, 0.9, 0.4],
+            [0.4, 0.6, 0.5, 0.6, 0.7, 0.4, 0.5, 0.4],
+            [0.6, 0.9, 0.5, 1.0, 0.8, 0.2, 0.4, 0.0],
+            [0.3, 0.5, 0.3, 0.7, 0.5, 0.2, 0.5, 0.8],
+            [0.8, 0.1, 0.8, 0.0, 0.1, 0.7, 0.0, 0.2],
+        ]
+    )
+    pymoo_cd = get_crowding_function("cd")
+    assert _same_bits(crowding_distance(F), pymoo_cd.do(F))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for F in _fronts(7, 300, max_m=20):
             assert _same_bits(crowding_distance(F), pymoo_cd.do(F)), F
 
 
@@ -165,6 +185,10 @@ def test_fronts_with_infinite_objectives_are_the_true_fronts(m):
     F = np.array([[-np.inf, 0.0, 1.0], [-1.7976931348623157e308, 1.0, 0.0], [0.0, 0.0, 0.0]])
     with pytest.raises(ValueError, match="F: objective 0"):
         NonDominatedFronts().do(F)
+    # pymoo's epsilon (F - epsilon is ranked) is applied before the stand-ins: after them, a
+    # large one rounded the stand-in of +inf onto the largest finite value, a tie (review)
+    F = np.array([[1.0, 0.0, 0.0], [np.inf, 0.0, 0.0]])
+    assert [list(f) for f in NonDominatedFronts(epsilon=1e17).do(F)] == [[0], [1]]
 
 
 def test_pymoo_sorting_crashes_on_minus_inf_with_three_objectives():

@@ -76,7 +76,9 @@ def crowding_distance(F: np.ndarray) -> np.ndarray:
     per_objective = gaps[:, :-1] + gaps[:, 1:]  # distance to last + distance to next
     unsorted = np.empty(m * n)
     unsorted[flat] = per_objective.ravel()
-    return unsorted.reshape(m, n).T.sum(axis=1) / m
+    # summed along rows of a C-ordered (n, m) array, as pymoo's: from m = 8 numpy sums a
+    # contiguous row in another order than a strided one (1e-17 apart, which reorders ties)
+    return np.ascontiguousarray(unsorted.reshape(m, n).T).sum(axis=1) / m
 
 
 class CrowdingDistance(CrowdingDiversity):
@@ -122,11 +124,23 @@ class NonDominatedFronts(NonDominatedSorting):
         **kwargs: Any,
     ) -> Any:
         F = np.asarray(F, dtype=float)
-        if self.dominator is None and F.ndim == 2 and F.shape[1] >= 3:
-            F = _finite_stand_ins(F)  # every call that reaches moocore, pymoo's path too
-        generic = self.epsilon is not None or self.dominator is not None
-        if generic or return_rank or n_fronts is not None or kwargs or len(F) == 0:
-            return super().do(
+        if self.dominator is None:
+            if self.epsilon is not None:
+                # pymoo's epsilon: F - epsilon is ranked. Shifted before the stand-ins, which
+                # the shift could otherwise round onto the values they stand beside
+                F = F - self.epsilon
+            if F.ndim == 2 and F.shape[1] >= 3:
+                F = _finite_stand_ins(F)  # every call that reaches moocore, pymoo's too
+        if (
+            self.dominator is not None
+            or return_rank
+            or n_fronts is not None
+            or kwargs
+            or not len(F)
+        ):
+            # pymoo's own do, without the epsilon already applied
+            plain = NonDominatedSorting(method=self.method, dominator=self.dominator)
+            return plain.do(
                 F, return_rank, only_non_dominated_front, n_stop_if_ranked, n_fronts, **kwargs
             )
         ranks = pareto_rank(F)

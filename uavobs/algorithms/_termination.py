@@ -31,8 +31,10 @@ def iterations_from_termination(
 
     pymoo counts the initial population as generation 1, so ``("n_gen", G)`` gives G - 1 and
     ``("n_eval", E)`` gives ceil(E / pop_size) - 1. Explicit collections are searched:
-    ``TerminateIfAny`` takes the tightest limit, ``TerminateIfAll`` the loosest (None when
-    one of its members has no count, e.g. a time limit). pymoo's
+    ``TerminateIfAny`` (and ``TerminationCollection``) takes the tightest counted limit and
+    leaves out members without a count (a time limit, a convergence test, a
+    ``RobustTermination``), which may still end the run first; ``TerminateIfAll`` takes the
+    loosest (None when one of its members has no count). pymoo's
     default termination (a convergence test with a safety cap) gives None on purpose: an
     algorithm whose schedule depends on Tp then asks for it instead of assuming the cap.
 
@@ -49,15 +51,15 @@ def iterations_from_termination(
         g = termination.n_max_gen
         if g is None or not math.isfinite(g):
             return None
-        if g < 1:  # pymoo itself divides by it (a ZeroDivisionError at the first update)
-            raise ValueError(f"termination: n_gen must be >= 1 (the initial population), got {g}")
+        if g <= 0:  # pymoo itself divides by it (a ZeroDivisionError at the first update)
+            raise ValueError(f"termination: n_gen must be > 0, got {g}")
         return max(int(math.ceil(g)) - 1, 0)
     if isinstance(termination, MaximumFunctionCallTermination):
         e = termination.n_max_evals
         if e is None or not math.isfinite(e):
             return None
-        if e < 1:
-            raise ValueError(f"termination: n_eval must be >= 1, got {e}")
+        if e <= 0:  # as n_gen
+            raise ValueError(f"termination: n_eval must be > 0, got {e}")
         if progress is None:
             return max(int(math.ceil(e / pop_size)) - 1, 0)
         done, n_eval, batch, later, doubling = progress

@@ -489,11 +489,16 @@ class NCMOWOA(Algorithm):
             n_iter: number of WOA iterations Tp used by the a-schedule a = 2(1 − t/Tp).
                 If None, Tp is taken from the termination: ("n_gen", G) → G − 1 (pymoo
                 counts the initial population as generation 1), ("n_eval", E) →
-                ceil(E / pop_size) − 1; any other termination raises ValueError. If
-                given, it overrides the termination for the schedule, and when no
-                termination is given at all the run stops after Tp iterations
-                (("n_gen", Tp + 1)). Tp is fixed at setup: iterations beyond it (a
-                checkpoint resumed with a longer termination) run with a = 0.
+                ceil(E / pop_size) − 1; in a ``TerminateIfAny`` or
+                ``TerminationCollection`` the tightest of these, members without a count
+                (a time limit, a convergence test, a ``RobustTermination``) being left
+                out of the schedule though they may still end the run before it does;
+                any other termination raises ValueError. Replacing ``termination`` (pymoo's
+                recipe for extending a checkpointed run) resolves Tp again from the new
+                limit. If given, ``n_iter`` overrides the termination for the schedule
+                and stays fixed: iterations beyond it (a checkpoint resumed with a longer
+                termination) run with a = 0; when no termination is given at all the run
+                stops after Tp iterations (("n_gen", Tp + 1)).
             constrain_first_iteration: [I-8] the paper "skips the nonlinear constraint
                 during the first iteration" so the archive is not emptied: with False
                 (the SPEC reading) the NCESS of the first WOA iteration ranks parents and
