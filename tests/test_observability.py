@@ -132,7 +132,7 @@ def _mmd2_longdouble(x, Y, beta):
 
 @pytest.mark.skipif(np.finfo(np.longdouble).eps > 1e-18, reason="needs 80-bit long double")
 def test_series_keeps_relative_precision_up_to_the_cap():
-    """J-hat to 1e-9 relative at every value below the cap, where MMD_b² is ~1e-7 of kxx.
+    """J-hat to 2e-12 relative at every value below the cap, where MMD_b² is ~1e-7 of kxx.
 
     The paper start with random controls (seed 100 gives J-hat up to 6e5, the 1e6 cap being
     where MMD_b² is ~2e-7): the series sum_n (A_n - B_n)² (truncation below 4e-17) keeps
@@ -157,7 +157,8 @@ def test_series_keeps_relative_precision_up_to_the_cap():
     exact = np.asarray(j_hat(d2.astype(float), fast.kappa), dtype=float)
     below = exact < J_CAP
     assert below.sum() == 300 and exact[below].max() > 1e5
-    np.testing.assert_allclose(fast.j_hat(pts)[below], exact[below], rtol=1e-9, atol=0)
+    # measured 3.3e-13; the README claims ~1e-12
+    np.testing.assert_allclose(fast.j_hat(pts)[below], exact[below], rtol=2e-12, atol=0)
     rel_direct = np.abs(ref.j_hat(pts)[below] - exact[below]) / exact[below]
     assert np.all(rel_direct <= 32 * np.finfo(float).eps * exact[below] / fast.kappa**2 + 1e-13)
 

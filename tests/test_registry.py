@@ -47,6 +47,26 @@ def test_a_termination_override_is_kept(name):
     np.testing.assert_array_equal(res.F, same.F)
 
 
+@pytest.mark.parametrize("name", sorted(ALGORITHMS))
+def test_the_default_termination_is_the_papers_30_iterations(name):
+    # the "30 generations by default": minimize without a termination runs Tp = 30
+    from pymoo.problems import get_problem
+
+    problem = get_problem("zdt1", n_var=4)
+    res = minimize(problem, get_algorithm(name), seed=1)
+    assert res.algorithm.n_gen - 1 == 31  # pymoo's counter: the initial population + 30
+    # 50 per generation; pymoo's MOPSO_CD evaluates twice the population in its first
+    assert res.algorithm.evaluator.n_eval == (1600 if name == "mopso_cd" else 1550)
+    same = minimize(problem, get_algorithm(name), default_termination(), seed=1)
+    np.testing.assert_array_equal(res.F, same.F)
+    if name == "nsga2":  # termination=None: pymoo's own default, a convergence test
+        run = minimize(problem, get_algorithm(name, termination=None), seed=1)
+        assert type(run.algorithm.termination).__name__ == "DefaultMultiObjectiveTermination"
+    elif name == "ncmowoa":
+        with pytest.raises(ValueError, match="does not give one"):
+            minimize(problem, get_algorithm(name, termination=None), seed=1)
+
+
 @pytest.mark.parametrize(
     "name, key, value",
     [(n, "eliminate_duplicates", "false") for n in ("nsga2", "nsga3", "ncmowoa")]

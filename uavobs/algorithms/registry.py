@@ -130,13 +130,15 @@ PAPER_ALGORITHMS = ("ncmowoa", "mopso", "nsga2", "moedo", "nsga3")
 def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any) -> Algorithm:
     """A fresh, configured algorithm by registry name; ``overrides`` go to its constructor.
 
-    Names: ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd. Use it with
-    ``minimize(problem, get_algorithm("ncmowoa"), default_termination(), seed=1)``.
-    ``pop_size`` must be at least 4 here (as a Scenario's population; the classes
-    themselves take smaller ones). An override ``termination=`` is kept by every name
-    (pymoo's NSGA2 constructor would replace it by its default), and ``minimize``'s own
-    termination argument, if given, still wins. Unknown options and non-boolean values
-    of boolean options are a ValueError.
+    Names: ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd. The algorithm comes with the
+    paper's 30 iterations as its termination (`default_termination()`, ``("n_gen", 31)``),
+    so ``minimize(problem, get_algorithm("ncmowoa"), seed=1)`` runs them; ``minimize``'s
+    own termination argument, if given, wins, and an override ``termination=`` replaces
+    it for every name (pymoo's NSGA2 constructor would replace it by its default;
+    ``termination=None`` asks for pymoo's default convergence test, which NCMOWOA, MOPSO
+    and MOEDO refuse for want of a horizon). ``pop_size`` must be at least 4 here (as a
+    Scenario's population; the classes themselves take smaller ones). Unknown options
+    and non-boolean values of boolean options are a ValueError.
     """
     if not isinstance(name, str) or name.lower() not in ALGORITHMS:
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
@@ -144,12 +146,11 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     name = name.lower()
     if overrides:
         _check_overrides(name, overrides)
-    termination = overrides.pop("termination", None)
+    termination = overrides.pop("termination", default_termination())
     algo = ALGORITHMS[name](int(pop_size), **overrides)
-    if termination is not None:
-        # pymoo's NSGA2 (and so NSGA3 and MOPSO_CD) overwrite a termination given to the
-        # constructor with their default one; ``setup`` reads it from here
-        algo.termination = termination
+    # set here, not given to the constructor: pymoo's NSGA2 (and so NSGA3 and MOPSO_CD)
+    # overwrite a termination given to it with their default one; ``setup`` reads this
+    algo.termination = termination
     return algo
 
 
