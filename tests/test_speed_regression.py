@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pymoo.core.problem import Problem
 from pymoo.optimize import minimize
@@ -149,6 +149,9 @@ def _observability(seed, m, std, offset, method="series"):
     dist=st.floats(20.0, 400.0),
     method=st.sampled_from(["series", "direct"]),
 )
+# a case that tells the order mask's >= from > (a mutation review found the random draws
+# alone catch it only now and then)
+@example(seed=95, m=100, std=3.0, dist=200.0, method="series")
 def test_a_candidate_gets_the_same_bits_in_any_batch(seed, m, std, dist, method):
     obs, origin, rng = _observability(seed, m, std, dist / np.sqrt(2.0) * np.ones(2), method)
     P = origin + rng.uniform(-30.0, 30.0, (23, 2))
