@@ -39,6 +39,29 @@ def step_state(scenario: Scenario, position=(150.0, 120.0), heading: float = 0.6
     )
 
 
+class FixedPlanner:
+    """Always the same control; for checking the loop's bookkeeping by hand."""
+
+    def __init__(self, u):
+        self.u = np.asarray(u, dtype=float)
+
+    def describe(self):
+        return {"planner": "fixed", "u": self.u.tolist()}
+
+    def plan(self, state):
+        from uavobs.planners import Plan
+
+        return Plan(
+            control=self.u,
+            objectives=np.array([1.0, 2.0]),
+            j_hat=3.0,
+            front_size=1,
+            feasible=True,
+            front_X=self.u[None],
+            front_F=np.array([[1.0, 2.0]]),
+        )
+
+
 def load_benchmark(stem: str) -> Iterator[ModuleType]:
     """Yield benchmarks/<stem>.py loaded as a module (benchmarks/ is not a package); for a
     module-scoped fixture, which removes it from sys.modules afterwards."""

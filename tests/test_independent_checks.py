@@ -12,36 +12,16 @@ import math
 
 import numpy as np
 import pytest
+from conftest import FixedPlanner
 from pymoo.core.problem import Problem
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
 from uavobs import Scenario
 from uavobs.estimation import BiasEKF, BiasUKF, measurement_jacobian
-from uavobs.planners import GridPlanner, Plan
+from uavobs.planners import GridPlanner
 from uavobs.sensing import wrap
 from uavobs.simulation import simulate
-
-
-class _Fixed:
-    """A planner that always flies the same control."""
-
-    def __init__(self, u):
-        self.u = np.asarray(u, dtype=float)
-
-    def describe(self):
-        return {"planner": "fixed"}
-
-    def plan(self, state):
-        return Plan(
-            control=self.u,
-            objectives=np.array([1.0, 2.0]),
-            j_hat=3.0,
-            front_size=1,
-            feasible=True,
-            front_X=self.u[None],
-            front_F=np.array([[1.0, 2.0]]),
-        )
 
 
 def test_series_radius_is_the_truncation_rule():
@@ -79,7 +59,7 @@ def test_ukf_update_equals_sigma_points_written_out():
 
 def test_run_nis_and_nees_equal_a_replay_of_the_filter():
     sc = Scenario.paper()
-    run = simulate(sc, _Fixed([20.0, 0.1]), seed=4, steps=30)
+    run = simulate(sc, FixedPlanner([20.0, 0.1]), seed=4, steps=30)
     truth = np.array([*sc.target, sc.bias])
     err = run.estimates - truth
     err[:, 2] = wrap(err[:, 2])
@@ -130,7 +110,10 @@ def test_rmse_ratio_is_the_ratio_of_means():
     from uavobs.pcrlb import pcrlb, rmse_ratio
 
     sc = Scenario.paper()
-    runs = [simulate(sc, _Fixed(u), seed=s, steps=10) for s, u in ((0, [20, 0.1]), (1, [40, -0.3]))]
+    runs = [
+        simulate(sc, FixedPlanner(u), seed=s, steps=10)
+        for s, u in ((0, [20, 0.1]), (1, [40, -0.3]))
+    ]
     e2 = np.array([r.localization_error**2 for r in runs])
     tr = np.array([(lambda B: B[:, 0, 0] + B[:, 1, 1])(pcrlb(r)) for r in runs])
     np.testing.assert_allclose(rmse_ratio(runs), np.sqrt(e2.mean(0) / tr.mean(0)), rtol=1e-12)

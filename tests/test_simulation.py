@@ -2,31 +2,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import FixedPlanner
 
 from uavobs import Scenario
-from uavobs.planners import GridPlanner, ParetoPlanner, Plan, StepState
+from uavobs.planners import GridPlanner, ParetoPlanner, StepState
 from uavobs.simulation import Run, simulate, streams
-
-
-class FixedPlanner:
-    """Always the same control; for checking the loop's bookkeeping by hand."""
-
-    def __init__(self, u):
-        self.u = np.asarray(u, dtype=float)
-
-    def describe(self):
-        return {"planner": "fixed", "u": self.u.tolist()}
-
-    def plan(self, state: StepState) -> Plan:
-        return Plan(
-            control=self.u,
-            objectives=np.array([1.0, 2.0]),
-            j_hat=3.0,
-            front_size=1,
-            feasible=True,
-            front_X=self.u[None],
-            front_F=np.array([[1.0, 2.0]]),
-        )
 
 
 def test_loop_bookkeeping_by_hand(scenario):
