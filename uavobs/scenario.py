@@ -83,10 +83,10 @@ def _check_real(
         if angle:
             # six digits, unless they round the value into the range (90.00000000000001 deg
             # would be shown as an allowed 90 deg): then every digit
-            short = not (
-                inside(float(f"{v:.6g}")) or inside(math.radians(float(f"{math.degrees(v):.6g}")))
+            rounds_in = inside(float(f"{v:.6g}")) or inside(
+                math.radians(float(f"{math.degrees(v):.6g}"))
             )
-            shown = _show_angle(v, per_second, shortest=not short)
+            shown = _show_angle(v, per_second, shortest=rounds_in)
         raise ValueError(f"{name}: must be in {rng}, got {shown}")
     return v
 

@@ -51,7 +51,7 @@ def iterations_from_termination(
         g = termination.n_max_gen
         if g is None or not math.isfinite(g):
             return None
-        if g <= 0:  # pymoo itself divides by it (a ZeroDivisionError at the first update)
+        if g <= 0:  # pymoo divides by it: 0 is a ZeroDivisionError at the first update
             raise ValueError(f"termination: n_gen must be > 0, got {g}")
         return max(int(math.ceil(g)) - 1, 0)
     if isinstance(termination, MaximumFunctionCallTermination):
