@@ -444,3 +444,24 @@ def test_the_option_probe_keeps_ipopts_reason_whatever_stdout_is(capsys, monkeyp
 
 def test_max_gap_may_be_infinite():
     assert GradientPlanner("moo2", method="epsilon", max_gap=math.inf).max_gap == math.inf
+
+
+def test_successful_solves_pass_the_numpy_barrier_check_where_it_binds(short_run):
+    # G_MARGIN: IPOPT meets g >= lbg only to bound_relax_factor (1e-8), so with lbg = 0 a
+    # solve that succeeds with the barrier active returns g ~ -1e-8, which the numpy check
+    # g >= 0 calls infeasible (measured: 151 such copies over these states with lbg = 0)
+    planner = GradientPlanner("moo2", method="epsilon")
+    model = planner.model(SC)
+    X0 = np.column_stack([np.linspace(*SC.speed_bounds, 9), np.linspace(*SC.turn_rate_bounds, 9)])
+    n_active = 0
+    for st in states_from_run(short_run, [6, 9, 12]):
+        problem = st.problem("separation")
+        params = model.params(problem)
+        for a in ([1.0, 0.0, 0.0], [0.5, 0.5, 0.0]):
+            res = planner.solve(model, params, X0, np.tile(a, (len(X0), 1)))
+            assert res.success, res.status
+            _, g = _numpy_FG(problem, res.X)
+            active = np.abs(res.lam_g[:, 0]) > 1e-6
+            n_active += int(active.sum())
+            assert np.all(g >= 0.0), g.min()
+    assert n_active >= 9  # the barrier binds in these states, so the check means something

@@ -182,3 +182,17 @@ def test_a_bad_seed_names_the_field(scenario, seed, exc):
     # numpy's own messages ("expected non-negative integer") named no field (found by review)
     with pytest.raises(exc, match="^seed: must be an integer >= 0"):
         _problem(scenario, seed=seed)
+
+
+@pytest.mark.parametrize("objective", ["mmd", "separation", "fisher"])
+def test_the_bias_estimate_changes_no_objective(scenario, objective):
+    # documented on StepProblem: H's bias column is 1 and the MMD clouds shift alike
+    X = _grid(scenario, 9)
+    F0, G0 = _problem(scenario, objective, bias_estimate=0.0).evaluate(
+        X, return_values_of=["F", "G"]
+    )
+    F1, G1 = _problem(scenario, objective, bias_estimate=0.4).evaluate(
+        X, return_values_of=["F", "G"]
+    )
+    np.testing.assert_array_equal(F0, F1)
+    np.testing.assert_array_equal(G0, G1)

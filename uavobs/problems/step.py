@@ -88,6 +88,10 @@ class StepProblem(Problem):
     eq. 30. The compound-eye common random numbers come from ``seed`` (an int, a
     ``SeedSequence`` or a ``Generator``) or are given as ``samples``: the same seed gives the
     same F and G for every algorithm.
+
+    ``bias_estimate`` (or a third component of ``target_estimate``) is kept on the problem
+    for the record, but no objective depends on it: the bearing's Jacobian has a constant
+    bias column (1), and a common bias shifts both bearing distributions of the MMD alike.
     """
 
     def __init__(
