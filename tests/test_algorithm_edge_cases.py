@@ -553,3 +553,84 @@ def test_a_fractional_limit_below_one_stops_after_the_initial_population(cls, te
     assert res.algorithm.evaluator.n_eval == ref.algorithm.evaluator.n_eval == 10
     one = minimize(get_problem("zdt1", n_var=4), cls(pop_size=10), ("n_gen", 1), seed=1)
     np.testing.assert_array_equal(res.F, one.F)  # the same run as ("n_gen", 1)
+
+
+@pytest.mark.parametrize(
+    "make, archive",
+    [
+        (lambda: MOPSO(pop_size=20), "repository"),
+        (lambda: MOPSO(pop_size=20), "pbest"),
+        (lambda: MOEDO(pop_size=20, variant="matlab"), "edo_archive"),
+    ],
+)
+def test_a_callbacks_edit_of_pop_leaves_the_archives_alone(make, archive):
+    # found by review: the repository, pbest and MOEDO-matlab's archive held the very
+    # Individuals of ``pop``, so setting values on a particle rewrote archive members
+    # (5 of 7 repository members, 16 of 20 pbests), which broke the non-dominated repository
+    p = get_problem("zdt1", n_var=5)
+    xb = np.full(5, 0.9)
+    fb = p.evaluate(xb[None])[0]
+    seen = {}
+
+    def edit(algorithm):
+        if algorithm.n_gen == 3:
+            seen["before"] = getattr(algorithm, archive).get("F").copy()
+            for ind in algorithm.pop:
+                ind.set("X", xb.copy())
+                ind.set("F", fb.copy())
+            seen["after"] = getattr(algorithm, archive).get("F").copy()
+
+    minimize(p, make(), ("n_gen", 4), seed=1, callback=edit)
+    assert len(seen["before"]) > 1
+    np.testing.assert_array_equal(seen["after"], seen["before"])
+
+
+def test_the_repository_survives_a_second_setup():
+    # found by review: a second setup() (pymoo allows one on a running algorithm) emptied
+    # MOPSO's repository while it kept the swarm and pbest
+    p = get_problem("zdt1", n_var=5)
+    algo = MOPSO(pop_size=20)
+    algo.setup(p, termination=("n_gen", 5), seed=1)
+    while algo.has_next():
+        algo.next()
+    before = algo.repository.get("F").copy()
+    algo.setup(p, termination=("n_gen", 6), seed=1)
+    np.testing.assert_array_equal(algo.repository.get("F"), before)
+    algo.next()
+    assert len(algo.repository) > 0
+
+
+@pytest.mark.parametrize(
+    "name, problem",
+    [("mopso", "bnh"), ("moedo", "bnh"), ("nsga3", "c2dtlz2"), ("nsga3", "bnh")],
+)
+def test_pymoos_adaptive_epsilon_wrapper_runs_ours(name, problem):
+    # found by review: the wrapper replaces _setup without calling the wrapped one, so
+    # MOPSO/MOEDO (bounds kept at setup) raised AttributeError and the registry's NSGA-III
+    # (directions swapped at setup) a broadcast error; NSGA-II runs under it
+    from pymoo.constraints.eps import AdaptiveEpsilonConstraintHandling
+
+    p = get_problem(problem)
+    algo = get_algorithm(name, pop_size=28)
+    res = minimize(p, AdaptiveEpsilonConstraintHandling(algo), ("n_gen", 10), seed=1)
+    assert res.algorithm.evaluator.wrapped.n_eval == 280  # the wrapper's own count stays 0
+    assert res.F is not None and res.F.shape[1] == p.n_obj
+    assert np.all(res.X >= p.xl) and np.all(res.X <= p.xu)
+
+
+def test_the_registrys_mopso_cd_pickles_like_pymoos_mid_run():
+    # found by review: the seeded subclass was defined inside a function, so plain pickle
+    # (multiprocessing) refused it even mid-run; pymoo's own MOPSO_CD pickles mid-run
+    import pickle
+
+    p = get_problem("zdt1", n_var=5)
+    algo = get_algorithm("mopso_cd", pop_size=20)
+    algo.setup(p, termination=("n_gen", 6), seed=1)
+    algo.next()
+    algo.next()
+    clone = pickle.loads(pickle.dumps(algo))
+    while algo.has_next():
+        algo.next()
+    while clone.has_next():
+        clone.next()
+    np.testing.assert_array_equal(clone.result().F, algo.result().F)

@@ -16,7 +16,7 @@ def test_stats_helpers():
 
 
 def test_reproduce_small_end_to_end(tmp_path):
-    sc = Scenario.paper().replace(duration=2.0)  # 4 steps
+    sc = Scenario.paper().replace(duration=2.0, estimate_start=(290.0, 270.0, 0.1))  # 4 steps
     res = reproduce(str(tmp_path), seeds=2, quick=True, jobs=1, scenario=sc)
     from uavobs.reproduce import REPORT_FILES
 
@@ -31,6 +31,12 @@ def test_reproduce_small_end_to_end(tmp_path):
     assert all(float(r["igd_paper"]) >= 0 for r in fq if r["feasible"] == "True")
     assert len(res["claims"]) == 3 + len(PAPER_TABLE5) + 3 + 3
     assert all("**" in c for c in res["claims"])
+    # the report's state count and k = 0 ratio are this scenario's, not the paper's (301, 1.33)
+    report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "over the 5 states" in report and "301" not in report
+    e0 = np.hypot(290.0 - 300.0, 270.0 - 300.0)  # |x_0 - x| / sqrt(tr P0), P0 15 m per axis
+    text = f"one fixed estimate, the scenario's `estimate_start` (ratio {e0 / 450**0.5:.2f} at"
+    assert text in report and "1.33" not in report
     # resuming does not recompute the runs
     before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "runs").glob("*.json")}
     reproduce(str(tmp_path), seeds=2, quick=True, jobs=1, scenario=sc)

@@ -389,13 +389,22 @@ def gradient_section(
             "methods fall into local optima, read as a rate above 5 %)."
         )
     lines.append("")
+    if scenario == Scenario.paper():
+        start_text = "the paper's one fixed estimate"
+    else:
+        start_text = "one fixed estimate, the scenario's `estimate_start`"
+    ratios = {
+        pn: rmse_ratio(by[pn], component="localization")
+        for pn in ("moo1_ncmowoa", "moo2_ncmowoa", "moo1_ipopt")
+    }
     lines += [
         "### RMSE / PCRLB (Monte Carlo, each run's own bound)",
         "",
         "sqrt(mean_r e_k²) / sqrt(mean_r tr B_k), the bound being the posterior "
         "Cramér-Rao bound along each executed trajectory with J_0 = P0^-1 "
         "(`uavobs.pcrlb`). The bound averages over initial errors drawn from N(0, P0); "
-        "these runs all start from the paper's one fixed estimate (ratio 1.33 at k = 0), "
+        f"these runs all start from {start_text} "
+        f"(ratio {ratios['moo1_ncmowoa'][0]:.2f} at k = 0), "
         "so the ratio shows how that start's error decays against the bound, and 1 is "
         "not the efficiency line here (`simulate(initial_estimate='random')` runs would "
         "make it one).",
@@ -403,8 +412,7 @@ def gradient_section(
         "| planner | k = 10 | k = 50 | k = 150 | final | mean over k >= 10 |",
         "|---|---|---|---|---|---|",
     ]
-    for pn in ("moo1_ncmowoa", "moo2_ncmowoa", "moo1_ipopt"):
-        r = rmse_ratio(by[pn], component="localization")
+    for pn, r in ratios.items():
         pick = [r[min(k, len(r) - 1)] for k in (10, 50, 150)]
         lines.append(
             f"| {pn} | "
@@ -507,9 +515,9 @@ def reproduce(
         f"{os.cpu_count()} cores  ",
         f"Seeds: {seed_list} (each seed: its own process, measurement and sample noise, "
         "shared by every planner, so comparisons are paired)  ",
-        "ITAE = sum_k t_k |e_k| dt with t_k = k dt over the 301 states (J-hat: t_k = "
-        "(k+1) dt), reported / 1e3 like the paper; bias in degrees (the paper gives no "
-        "unit), with a row in radians after each.",
+        "ITAE = sum_k t_k |e_k| dt with t_k = k dt over the "
+        f"{scenario.n_steps + 1} states (J-hat: t_k = (k+1) dt), reported / 1e3 like the "
+        "paper; bias in degrees (the paper gives no unit), with a row in radians after each.",
         "",
     ]
     claims: list[str] = []

@@ -44,6 +44,16 @@ class RegistryNSGA3(NSGA3):
         super().__init__(ref_dirs=reference_directions(2, self.n_ref_dirs), **kwargs)
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
+        self._match_directions(problem)
+        super()._setup(problem, **kwargs)
+
+    def _initialize_infill(self):
+        # again here for wrappers that replace _setup without calling it (pymoo's
+        # AdaptiveEpsilonConstraintHandling); a no-op once the directions match
+        self._match_directions(self.problem)
+        return super()._initialize_infill()
+
+    def _match_directions(self, problem: Problem) -> None:
         if self.n_ref_dirs < problem.n_obj:
             # pymoo's energy directions fail deep inside for fewer directions than objectives
             raise ValueError(
@@ -54,4 +64,3 @@ class RegistryNSGA3(NSGA3):
         if self.ref_dirs.shape[1] != problem.n_obj:
             self.ref_dirs = reference_directions(problem.n_obj, self.n_ref_dirs)
             self.survival = ReferenceDirectionSurvival(self.ref_dirs)
-        super()._setup(problem, **kwargs)

@@ -310,12 +310,23 @@ class MOEDO(Algorithm):
     def _setup(self, problem: Problem, **kwargs) -> None:
         self.max_iter = None
         self._horizon()
-        # the moves use the bounds only to clip (as NCMOWOA's): a missing bound clips nothing
-        # on its side; the default sampling needs both (a sampling array does not)
-        xl, xu = problem.bounds()
-        n = problem.n_var
-        self.xl = np.full(n, -np.inf) if xl is None else np.asarray(xl, dtype=float)
-        self.xu = np.full(n, np.inf) if xu is None else np.asarray(xu, dtype=float)
+
+    @property
+    def xl(self) -> np.ndarray:
+        """Lower clipping bounds, read from ``self.problem`` at each use (so a wrapper that
+        skips ``_setup``, e.g. pymoo's ``AdaptiveEpsilonConstraintHandling``, works). The
+        moves use the bounds only to clip (as NCMOWOA's): a missing bound clips nothing on
+        its side; the default sampling needs both (a sampling array does not)."""
+        xl = self.problem.bounds()[0]
+        n = self.problem.n_var
+        return np.full(n, -np.inf) if xl is None else np.asarray(xl, dtype=float)
+
+    @property
+    def xu(self) -> np.ndarray:
+        """Upper clipping bounds (see ``xl``)."""
+        xu = self.problem.bounds()[1]
+        n = self.problem.n_var
+        return np.full(n, np.inf) if xu is None else np.asarray(xu, dtype=float)
 
     def _initialize_infill(self) -> Population:
         pop = self.initialization.do(
@@ -340,9 +351,11 @@ class MOEDO(Algorithm):
         else:
             self.pop = infills
             self.memoryless = infills.get("X").astype(float)
-            self.edo_archive = self.survival.do(
+            archive = self.survival.do(
                 self.problem, infills, n_survive=self.pop_size, random_state=self.random_state
             )
+            # the archive owns its members: a callback's edit of ``pop`` does not reach it
+            self.edo_archive = Population([ind.copy(deep=False) for ind in archive])
 
     def _horizon(self, next_batch: int | None = None) -> int:
         """Tp from ``n_iter`` or the current termination (`current_horizon`). The paper's
@@ -376,6 +389,7 @@ class MOEDO(Algorithm):
         max_iter = self._horizon(len(winners))
         d = max(0.0, 1.0 - t / max_iter) if max_iter > 0 else 0.0
         r = draw_edo_random(self.random_state, len(winners))
+        xl, xu = self.xl, self.xu
         with np.errstate(over="ignore", invalid="ignore"):
             V = edo_step(
                 winners,
@@ -386,8 +400,8 @@ class MOEDO(Algorithm):
                 r["alpha"],
                 r["phi"],
                 r["partners"],
-                self.xl,
-                self.xu,
+                xl,
+                xu,
             )
         if not np.all(np.isfinite(V)):
             # without a bound to clip at, the exploitation move (which subtracts mu**2) can
@@ -395,7 +409,7 @@ class MOEDO(Algorithm):
             j = int(np.flatnonzero(~np.all(np.isfinite(V), axis=0))[0])
             raise FloatingPointError(
                 f"MOEDO: generation {self.n_iter}'s move overflowed in variable {j} (bounds "
-                f"[{self.xl[j]:g}, {self.xu[j]:g}]); EDO's exploitation subtracts mu**2 and "
+                f"[{xl[j]:g}, {xu[j]:g}]); EDO's exploitation subtracts mu**2 and "
                 "diverges where nothing clips it: give the problem finite bounds xl/xu"
             )
         off = Population.new(X=V)
@@ -433,8 +447,13 @@ class MOEDO(Algorithm):
                 self.is_winner = np.concatenate([self.is_winner, np.ones(n_new, dtype=bool)])
         else:
             self.pop = infills
+            n_own = len(self.edo_archive)
             merged = Population.merge(self.edo_archive, infills)
-            self.edo_archive = merged[self._survivors(merged)]
+            idx = self._survivors(merged)
+            archive = merged[idx]
+            for j in np.flatnonzero(idx >= n_own):
+                archive[j] = archive[j].copy(deep=False)  # an offspring enters as a copy
+            self.edo_archive = archive
 
     def _survivors(self, merged: Population) -> np.ndarray:
         """Indices of the ``pop_size`` survivors of ``merged`` (pymoo's rank-and-crowding,

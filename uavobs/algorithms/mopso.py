@@ -42,6 +42,13 @@ HYPERCUBE_FITNESS_X = 10.0
 # ---------------------------------------------------------------------------------------------
 
 
+def _finite_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    xl, xu = problem.bounds()
+    if xl is None or xu is None or not (np.all(np.isfinite(xl)) and np.all(np.isfinite(xu))):
+        raise ValueError("MOPSO needs finite lower and upper bounds (problem.xl, problem.xu)")
+    return np.asarray(xl, dtype=float), np.asarray(xu, dtype=float)
+
+
 def grid_bounds(F: np.ndarray, n_divisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Return (lower, width) of the adaptive hypercube grid around the objective vectors F.
 
@@ -365,10 +372,12 @@ class MOPSO(Algorithm):
     sampling array or Population with more rows than ``pop_size`` flies its first
     ``pop_size`` rows (all of them may enter the repository); one with fewer is filled up to
     ``pop_size`` particles uniform in the bounds, drawn from the algorithm's generator.
-    The result is the repository, which takes solutions only from ``tell``: a solution a
-    callback sets on a particle of ``algorithm.pop`` moves that particle (its next flight
-    starts there), but is not itself added to the repository: only the positions ``tell``
-    receives are candidates. No
+    The result is the repository once it holds a feasible solution (until then its one
+    least-violating member, as NSGA-II reports). The repository and the personal bests own
+    their members (copies) and take solutions only from ``tell``: a solution a callback
+    sets on a particle of ``algorithm.pop`` moves that particle (its next flight starts
+    there), but neither changes nor enters the repository or pbest: only the positions
+    ``tell`` receives are candidates. No
     evaluation happens outside pymoo's infill/advance cycle, and the termination is never
     set here except as a default when ``n_iter`` is given without one.
 
@@ -470,18 +479,27 @@ class MOPSO(Algorithm):
         self._repository_feasible = False
         self._pending_V: np.ndarray | None = None
 
+    @property
+    def xl(self) -> np.ndarray:
+        """The problem's lower bounds (read from ``self.problem`` at each use, so a wrapper
+        that skips ``_setup``, e.g. pymoo's ``AdaptiveEpsilonConstraintHandling``, works)."""
+        return _finite_bounds(self.problem)[0]
+
+    @property
+    def xu(self) -> np.ndarray:
+        """The problem's upper bounds (see ``xl``)."""
+        return _finite_bounds(self.problem)[1]
+
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
-        xl, xu = problem.bounds()
-        if xl is None or xu is None or not (np.all(np.isfinite(xl)) and np.all(np.isfinite(xu))):
-            raise ValueError("MOPSO needs finite lower and upper bounds (problem.xl, problem.xu)")
-        self.xl = np.asarray(xl, dtype=float)
-        self.xu = np.asarray(xu, dtype=float)
+        _finite_bounds(problem)  # refused here, before anything is evaluated
         self.max_iter = None
         self._horizon()
-        self.repository = Population.empty()
-        self.grid_lower = self.grid_width = None
-        self.repository_labels = np.zeros(0, dtype=np.int64)
-        self._repository_feasible = False
+        if not self.is_initialized:
+            # a second setup of a swarm that has flown (pymoo allows it) keeps its archive
+            self.repository = Population.empty()
+            self.grid_lower = self.grid_width = None
+            self.repository_labels = np.zeros(0, dtype=np.int64)
+            self._repository_feasible = False
 
     def _horizon(self, swarm_size: int | None = None) -> int:
         """The number of iterations from ``n_iter`` or the current termination
@@ -522,7 +540,9 @@ class MOPSO(Algorithm):
         self._update_repository(infills)
         self.pop = infills[: self.pop_size] if len(infills) > self.pop_size else infills
         self.pop.set("V", np.zeros((len(self.pop), self.problem.n_var)))
-        self.pbest = self.pop.copy()
+        # pbest and the repository own their members: a callback that sets new values on a
+        # particle of ``pop`` moves the particle only (see the class docstring)
+        self.pbest = Population([ind.copy(deep=False) for ind in self.pop])
 
     def _infill(self) -> Population:
         rng = self.random_state
@@ -534,10 +554,11 @@ class MOPSO(Algorithm):
             L = P  # empty repository (every evaluation so far NaN): no social pull
         r1, r2 = rng.random(X.shape), rng.random(X.shape)
         V = self.w * V + self.c1 * r1 * (P - X) + self.c2 * r2 * (L - X)
-        X, V = enforce_bounds(X + V, V, self.xl, self.xu, self.bound_handling)
+        xl, xu = _finite_bounds(self.problem)
+        X, V = enforce_bounds(X + V, V, xl, xu, self.bound_handling)
         # t = 0 for the first flight: the initial population is pymoo's generation 1
         t = self.n_iter - 2
-        X = mopso_mutation(X, self.xl, self.xu, t, self._horizon(len(X)), self.mutation_rate, rng)
+        X = mopso_mutation(X, xl, xu, t, self._horizon(len(X)), self.mutation_rate, rng)
         self._pending_V = V
         off = Population.new(X=X, V=V)
         if self.repair is not None:  # the repaired position is the particle's position
@@ -561,15 +582,13 @@ class MOPSO(Algorithm):
         F_pb, CV_pb = self.pbest.get("F", "CV")
         replace = pbest_replace(F_new, CV_new, F_pb, CV_pb, self.random_state)
         pbest = self.pbest.copy()
-        pbest[replace] = infills[replace]
+        for i in np.flatnonzero(replace):
+            pbest[i] = infills[i].copy(deep=False)
         self.pbest = pbest
 
     def _update_repository(self, candidates: Population) -> None:
-        merged = (
-            candidates
-            if len(self.repository) == 0
-            else Population.merge(self.repository, candidates)
-        )
+        n_own = len(self.repository)  # merged rows from n_own on are the new candidates
+        merged = candidates if n_own == 0 else Population.merge(self.repository, candidates)
         F, CV = merged.get("F", "CV")
         CV = CV.reshape(-1)
         keep = feasible_first_front(F, CV, self.infeasible_repository)
@@ -592,8 +611,10 @@ class MOPSO(Algorithm):
         labels = cube_labels(idx)
         if len(repository) > self.repository_size:
             mask = truncate_by_density(labels, self.repository_size, self.random_state)
-            repository, idx = repository[mask], idx[mask]
+            repository, idx, keep = repository[mask], idx[mask], keep[mask]
             labels = cube_labels(idx)
+        for j in np.flatnonzero(keep >= n_own):
+            repository[j] = repository[j].copy(deep=False)  # a candidate enters as a copy
         self.repository = repository
         self.repository_labels = labels
         self._repository_feasible = feasible

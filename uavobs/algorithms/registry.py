@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from pymoo.algorithms.moo.mopso_cd import MOPSO_CD
 from pymoo.core.algorithm import Algorithm
 
 from uavobs._checks import check_int
@@ -91,23 +92,23 @@ class _AlgorithmRandomTruncation:
         return self.algorithm.random_state.choice(sols, size=k, replace=False)
 
 
+class SeededMOPSO_CD(MOPSO_CD):
+    """pymoo's MOPSO_CD, made reproducible from its seed (the registry's ``mopso_cd``).
+
+    pymoo 0.6.2 also adds every generation's infills to MOPSO_CD's ``archive`` (it shadows
+    ``Algorithm.archive``), and ``Archive.add`` truncates an archive over its size with an
+    *unseeded* ``RandomTruncation``; here that truncation draws from the algorithm's
+    ``random_state`` instead. Nothing else changes. (At module level, so that plain
+    ``pickle`` and multiprocessing can send it.)
+    """
+
+    def _update_archive(self, pop):
+        archive = super()._update_archive(pop)
+        archive.truncation = _AlgorithmRandomTruncation(self)
+        return archive
+
+
 def _mopso_cd(pop_size: int, **kw: Any) -> Algorithm:
-    from pymoo.algorithms.moo.mopso_cd import MOPSO_CD
-
-    class SeededMOPSO_CD(MOPSO_CD):
-        """pymoo's MOPSO_CD, made reproducible from its seed.
-
-        pymoo 0.6.2 also adds every generation's infills to MOPSO_CD's ``archive`` (it
-        shadows ``Algorithm.archive``), and ``Archive.add`` truncates an archive over its
-        size with an *unseeded* ``RandomTruncation``; here that truncation draws from the
-        algorithm's ``random_state`` instead. Nothing else changes.
-        """
-
-        def _update_archive(self, pop):
-            archive = super()._update_archive(pop)
-            archive.truncation = _AlgorithmRandomTruncation(self)
-            return archive
-
     algo = SeededMOPSO_CD(pop_size=pop_size, **kw)
     algo.termination = None  # MOPSO_CD.__init__ overrides termination; let minimize set it
     return algo
