@@ -465,3 +465,44 @@ def test_successful_solves_pass_the_numpy_barrier_check_where_it_binds(short_run
             n_active += int(active.sum())
             assert np.all(g >= 0.0), g.min()
     assert n_active >= 9  # the barrier binds in these states, so the check means something
+
+
+def test_start_turn_rates_outside_the_bounds_are_refused():
+    # found by review: they were clipped without a word (5.0, meant as degrees, became the
+    # +20 deg/s bound), while local_optima_rate refuses such starts
+    assert GradientPlanner(starts=[0.1, -0.2]).spread_starts(SC)[:, 1].tolist() == [0.1, -0.2]
+    with pytest.raises(ValueError, match=r"starts: turn rate 5.0 rad/s is outside .* \[-0.349"):
+        GradientPlanner(starts=[0.1, 5.0]).spread_starts(SC)
+
+
+def test_analysis_helpers_refuse_a_second_step_model(short_run):
+    # found by review: epsilon_front ignored ``objective`` beside a planner and, given a
+    # StepProblem, solved the planner's model (MOO2 by default) while scoring the problem's
+    st = states_from_run(short_run, [20])[0]
+    p1 = st.problem("mmd")
+    with pytest.raises(ValueError, match=r"objective: the planner's is 'separation' but the "):
+        epsilon_front(p1, planner=GradientPlanner("moo2", method="epsilon"))
+    with pytest.raises(ValueError, match=r"objective: objective is 'separation' but the Step"):
+        epsilon_front(p1, "moo2")
+    with pytest.raises(ValueError, match=r"objective: objective is 'mmd' but the planner's"):
+        local_optima_rate([st], "moo1", n_grid=11, planner=GradientPlanner("moo2"))
+    with pytest.raises(ValueError, match=r"weights: \(0.3, 0.7\) differ from the planner's"):
+        local_optima_rate([st], n_grid=11, weights=(0.3, 0.7), planner=GradientPlanner("moo2"))
+    with pytest.raises(ValueError, match=r"objective: objective is 'fisher' but the planner's"):
+        front_quality([st], "moo3", n_grid=11, planner=GradientPlanner("moo2", method="epsilon"))
+    # one source is enough: the StepProblem's model is the front's
+    p2 = st.problem("separation")
+    X, F = epsilon_front(p2)
+    np.testing.assert_array_equal(F, _numpy_FG(p2, X)[0])
+    Xa, Fa = epsilon_front(p2, planner=GradientPlanner("moo2", method="epsilon"))
+    np.testing.assert_array_equal(Fa, F)
+
+
+def test_integer_options_take_numpy_integers():
+    # found by review: GridPlanner(n=np.int64(21)) and GradientPlanner's integer options
+    # refused numpy integers, unlike uavobs._checks.check_int; stored as int (JSON record)
+    g = GridPlanner(n=np.int64(21))
+    G = GradientPlanner(n_epsilon=np.int32(5), max_iter=np.int64(50), n_refine=np.int64(2))
+    assert type(g.n) is int and type(G.n_epsilon) is int and type(G.max_iter) is int
+    with pytest.raises(ValueError, match="n: grid points per axis must be an integer"):
+        GridPlanner(n=np.True_)

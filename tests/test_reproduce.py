@@ -175,3 +175,17 @@ def test_rate_interval_is_clopper_pearson():
         np.testing.assert_allclose(_rate_interval(k, n), (ci.low, ci.high), rtol=1e-12, atol=1e-15)
     # 0 of 20 cannot rule out a rate above 5 %; 0 of 100 can
     assert _rate_interval(0, 20)[1] > 0.05 > _rate_interval(0, 100)[1]
+
+
+def test_fig15_labels_the_bias_panel_in_degrees():
+    # found by review: reproduce's key "itae_bias" (degrees) was not in the unit table, so
+    # the committed Fig. 15's bias panel read "ITAE / 1e3 [-]"
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_itae_bars
+
+    keys = ("itae_localization", "itae_bias", "itae_observability")
+    fig = plot_itae_bars({"a": {k: [1.0, 2.0] for k in keys}}, keys)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    plt.close(fig)
+    assert labels == ["ITAE / 1e3 [m s²]", "ITAE / 1e3 [deg s²]", "ITAE / 1e3 [s²]"]

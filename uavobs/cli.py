@@ -103,7 +103,9 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--samples", default="100", help="compound-eye samples m, in [2, 2000]")
     m.add_argument("--expansion", default="8", help="measurement expansion λ, in (0, 1e4]")
     m.add_argument(
-        "--kernel-width", default="1", help="Gaussian kernel width β, in [1e-12, 1e6] rad"
+        "--kernel-width",
+        default="1",
+        help="Gaussian kernel width β (λ-expanded bearing units, not degrees), in [1e-12, 1e6]",
     )
     m.add_argument("--error-rate", default="0.05", help="error rate a of the MMD test, in (0, 1)")
     m.add_argument("--kernel-bound", default="1", help="kernel bound B, in (0, 1e6]")

@@ -204,12 +204,15 @@ class BiasUKF(BiasEKF):
     h, with weights kappa / (n + kappa) and 1 / (2 (n + kappa)) (Julier & Uhlmann's
     symmetric set; ``kappa`` = 3 - n = 0, the default, drops the centre point). Bearing
     residuals are wrapped about h(x) before averaging, so the set may straddle ±pi; the
-    innovation is wrapped to [-pi, pi). P_new = P - K Pzz K^T, symmetrised.
+    innovation is wrapped to [-pi, pi). P_new = P - K Pzz K^T, symmetrised. An update that
+    would leave P not positive definite raises `FilterDivergence`, as in `BiasEKF`; a P that
+    is not positive definite when an update starts (possible only by assigning ``P``) has no
+    sigma points and is a ValueError.
 
     Measured (``benchmarks/results/reliability_variants.md``, 1,000 closed-loop runs): the
     mean NEES is inside its 95 % band in 90.7 % of the steps after burn-in from the paper's
-    initial estimate (EKF 85.7 %) and in 77.5 % from initial estimates drawn from N(x, P0)
-    (EKF 73.2 %): better, but like the EKF overconfident in the early transient.
+    initial estimate (EKF 85.7 %) and in 89.3 % from initial estimates drawn from N(x, P0)
+    (EKF 83.9 %): better, but like the EKF overconfident in the early transient.
     """
 
     kappa: float = 0.0

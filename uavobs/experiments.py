@@ -2,9 +2,11 @@
 
 Each cell is one closed-loop run, saved as its own result file (``Run.save``, atomic), so a
 sweep killed part-way and started again recomputes only the missing cells. A cell's result
-depends only on its scenario, planner spec and seed: the same seed gives identical results
-whichever backend and worker ran it. A saved cell is reused whatever uavobs version computed
-it: after a change that moves results, sweep into a fresh folder.
+depends only on its scenario, planner spec and seed: the same seed gives identical numerical
+results (not timings) whichever backend and worker ran it, on the same CPU model (numpy's
+SIMD code paths and IPOPT's rounding may differ between CPU models). A saved cell is reused
+whatever uavobs version computed it: after a change that moves results, sweep into a fresh
+folder.
 """
 
 from __future__ import annotations
@@ -119,6 +121,7 @@ def make_planner(spec: Mapping[str, Any]):
     other keys go to the planner's constructor, except `RUN_OPTIONS` ("filter": "ukf",
     "initial_estimate": "random"), which `run_cell` passes to ``simulate``. A key no
     constructor takes is a ValueError naming it (a constructor with ``**kwargs`` takes any).
+    Without ``"kind"`` the spec is a ``"pareto"`` one.
     """
     import inspect
 

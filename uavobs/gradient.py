@@ -146,6 +146,11 @@ _PROBE_LOCK = threading.Lock()
 """Serialises `_check_ipopt_options`: its stdout redirection is process-wide."""
 
 
+def _is_int(value: Any) -> bool:
+    """A Python or numpy integer, not a bool (as `uavobs._checks.check_int`)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
+
+
 def _is_number(value: Any) -> bool:
     """A real number (Python or numpy), not a bool."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
@@ -515,7 +520,8 @@ class GradientPlanner:
     ``decision`` (TOPSIS-CRITIC by default).
 
     Starts: ``starts`` spread starts in turn rate (an int: evenly inside the bounds at mid
-    speed; or a sequence of turn rates [rad/s]) plus, with ``warm_start``, the previous
+    speed; or a sequence of turn rates [rad/s] inside ``turn_rate_bounds``, checked at the
+    first plan) plus, with ``warm_start``, the previous
     step's solution of the same role (its point; its multipliers are passed too, but IPOPT
     reads them only with ``ipopt_options={"warm_start_init_point": "yes"}``, which is not
     the default). All copies go into one IPOPT call (separable objective, block-diagonal
@@ -571,9 +577,9 @@ class GradientPlanner:
         w = np.asarray(weights, dtype=float)
         if w.shape != (2,) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"weights: expected two non-negative numbers, got {weights!r}")
-        if not (isinstance(n_epsilon, int) and 2 <= n_epsilon <= 10_000):
+        if not (_is_int(n_epsilon) and 2 <= n_epsilon <= 10_000):
             raise ValueError(f"n_epsilon: must be an integer in [2, 10000], got {n_epsilon!r}")
-        if isinstance(max_iter, bool) or not (isinstance(max_iter, int) and max_iter >= 1):
+        if not (_is_int(max_iter) and max_iter >= 1):
             raise ValueError(f"max_iter: must be an integer >= 1, got {max_iter!r}")
         try:
             tol = check_real("tol", tol, 0.0, low_open=True)
@@ -581,15 +587,15 @@ class GradientPlanner:
             raise ValueError(str(exc)) from None
         if not (_is_number(max_gap) and max_gap > 0):  # inf allowed: no bisection
             raise ValueError(f"max_gap: must be a number > 0 (inf: no bisection), got {max_gap!r}")
-        if not (isinstance(fallback_grid, int) and 2 <= fallback_grid <= 1001):
+        if not (_is_int(fallback_grid) and 2 <= fallback_grid <= 1001):
             raise ValueError(
                 f"fallback_grid: must be an integer in [2, 1001], got {fallback_grid!r}"
             )
         if normalization not in ("grid", "payoff"):
             raise ValueError(f"normalization: must be 'grid' or 'payoff', got {normalization!r}")
-        if not (isinstance(norm_grid, int) and 2 <= norm_grid <= 1001):
+        if not (_is_int(norm_grid) and 2 <= norm_grid <= 1001):
             raise ValueError(f"norm_grid: must be an integer in [2, 1001], got {norm_grid!r}")
-        if isinstance(n_refine, bool) or not (isinstance(n_refine, int) and n_refine >= 0):
+        if not (_is_int(n_refine) and n_refine >= 0):
             raise ValueError(f"n_refine: must be an integer >= 0, got {n_refine!r}")
         if ipopt_options is not None and not isinstance(ipopt_options, dict):
             raise ValueError(f"ipopt_options: must be a dict, got {ipopt_options!r}")
@@ -602,15 +608,15 @@ class GradientPlanner:
         )
         self.warm_start = check_bool("warm_start", warm_start)
         self.weights = (float(w[0]), float(w[1]))
-        self.n_epsilon = n_epsilon
+        self.n_epsilon = int(n_epsilon)
         self.max_gap = float(max_gap)
-        self.n_refine = n_refine
+        self.n_refine = int(n_refine)
         self.decision = _decision(decision)
-        self.max_iter = max_iter
+        self.max_iter = int(max_iter)
         self.tol = float(tol)
-        self.fallback_grid = fallback_grid
+        self.fallback_grid = int(fallback_grid)
         self.normalization = normalization
-        self.norm_grid = norm_grid
+        self.norm_grid = int(norm_grid)
         self.ipopt_options = dict(ipopt_options or {})
         self._model: StepModel | None = None
         self._warm: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -663,7 +669,16 @@ class GradientPlanner:
             k = int(self.starts)
             w = lo + (hi - lo) * (np.arange(k) + 0.5) / k if k else np.empty(0)
         else:
-            w = np.clip(np.asarray(self.starts, dtype=float), lo, hi)
+            w = np.asarray(self.starts, dtype=float)
+            tol = 1e-9 * max(1.0, hi - lo)
+            bad = (w < lo - tol) | (w > hi + tol)
+            if bad.any():
+                # clipped without a word, a start given in degrees would sit on a bound
+                raise ValueError(
+                    f"starts: turn rate {float(w[bad][0])!r} rad/s is outside the scenario's "
+                    f"turn_rate_bounds [{lo:.6g}, {hi:.6g}] rad/s"
+                )
+            w = np.clip(w, lo, hi)
         V = np.full(len(w), 0.5 * sum(scenario.speed_bounds))
         return np.column_stack([V, w])
 
@@ -1013,20 +1028,44 @@ def _problem_of(problem_or_state: StepProblem | StepState, objective: str) -> St
     return problem_or_state.problem(resolve_objective(objective))
 
 
+def _one_objective(objective: str | None, *sources: tuple[str, str | None]) -> str:
+    """The step model named by ``objective`` and every (what, objective) source that has
+    one, which must agree (a mismatch would solve one model and score another); MOO2
+    ("separation") when nothing names one."""
+    named = [(what, resolve_objective(o)) for what, o in sources if o is not None]
+    if objective is not None:
+        named.insert(0, ("objective", resolve_objective(objective)))
+    for what, o in named[1:]:
+        if o != named[0][1]:
+            raise ValueError(
+                f"objective: {named[0][0]} is {named[0][1]!r} but {what} is {o!r}; "
+                "they must name the same step model"
+            )
+    return named[0][1] if named else "separation"
+
+
 def epsilon_front(
     problem_or_state: StepProblem | StepState,
-    objective: str = "separation",
+    objective: str | None = None,
     planner: GradientPlanner | None = None,
     **planner_kwargs: Any,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The epsilon-constraint Pareto front (X, F) of one step problem (feasible, NDS-filtered).
 
     ``planner`` (or a new ``GradientPlanner(objective, method="epsilon", **planner_kwargs)``)
-    provides the solver settings; F is evaluated with the numpy ``StepProblem``.
+    provides the solver settings; F is evaluated with the numpy ``StepProblem``. The step
+    model is the one ``objective``, the planner and a given ``StepProblem`` name (they must
+    agree, else ValueError); MOO2 ("separation") when none does.
     """
+    given = problem_or_state.objective if isinstance(problem_or_state, StepProblem) else None
+    objective = _one_objective(
+        objective,
+        ("the planner's", None if planner is None else planner.objective),
+        ("the StepProblem's", given),
+    )
     if planner is None:
         planner = GradientPlanner(objective=objective, method="epsilon", **planner_kwargs)
-    problem = _problem_of(problem_or_state, planner.objective)
+    problem = _problem_of(problem_or_state, objective)
     planner._warm = {}
     X, _ = planner.epsilon_points(problem, planner._new_log())
     F, G = _evaluate(problem, X)
@@ -1037,7 +1076,7 @@ def epsilon_front(
 
 def front_quality(
     states: Sequence[StepState],
-    objective: str = "separation",
+    objective: str | None = None,
     n_grid: int = 401,
     refine: int = 11,
     algorithms: Sequence[str] = (),
@@ -1060,12 +1099,16 @@ def front_quality(
     an epsilon point strictly dominates: where the grid itself is off). For each name in
     ``algorithms`` (registry names, e.g. "ncmowoa") the algorithm's feasible first front on
     the same problem (seed = the state's ``algorithm_seed``) is scored too, under
-    ``<name>_igd_pymoo`` etc.
+    ``<name>_igd_pymoo`` etc. The step model is the one ``objective`` and ``planner`` name
+    (they must agree, else ValueError); MOO2 ("separation") when neither does.
     """
     from uavobs.metrics import grid_reference_front, pymoo_indicators, reference_scale
     from uavobs.planners import ParetoPlanner
 
     _check_grid_args(n_grid, refine)
+    objective = _one_objective(
+        objective, ("the planner's", None if planner is None else planner.objective)
+    )
     if planner is None:
         planner = GradientPlanner(objective=objective, method="epsilon", **planner_kwargs)
     hv_point = np.array([1.1, 1.1])
@@ -1149,12 +1192,12 @@ def _check_previous_controls(previous_controls: Any, states: list[StepState]) ->
 
 def local_optima_rate(
     states: Sequence[StepState],
-    objective: str = "separation",
+    objective: str | None = None,
     n_grid: int = 401,
     start: str = "previous",
     gap: float = 1e-3,
     previous_controls: np.ndarray | None = None,
-    weights: tuple[float, float] = (0.5, 0.5),
+    weights: tuple[float, float] | None = None,
     planner: GradientPlanner | None = None,
 ) -> dict[str, Any]:
     """How often a single-start IPOPT solve lands on a worse local optimum than the grid.
@@ -1169,7 +1212,10 @@ def local_optima_rate(
     is checked always but used only by "previous". It lands on
     a worse local optimum when it fails, is infeasible, or
     (J_single - J_ref) / max(|J_ref|, 1e-3) > ``gap``. Returns the rate, the counts and the
-    per-state gaps.
+    per-state gaps. ``planner`` (default: ``GradientPlanner(objective, weights=weights,
+    starts=5, warm_start=False)``) gives the solver settings, the multi-start's starts and,
+    unless ``objective``/``weights`` are given (then they must agree with it, else
+    ValueError), the step model and w; without either, MOO2 and (0.5, 0.5).
     """
     if start not in ("previous", "center", "straight"):
         raise ValueError(f"start: must be 'previous', 'center' or 'straight', got {start!r}")
@@ -1181,8 +1227,19 @@ def local_optima_rate(
     states = list(states)
     if previous_controls is not None:
         previous_controls = _check_previous_controls(previous_controls, states)
+    objective = _one_objective(
+        objective, ("the planner's", None if planner is None else planner.objective)
+    )
     if planner is None:
+        weights = (0.5, 0.5) if weights is None else weights
         planner = GradientPlanner(objective=objective, weights=weights, starts=5, warm_start=False)
+    elif weights is not None and not np.array_equal(
+        np.asarray(weights, dtype=float), np.asarray(planner.weights, dtype=float)
+    ):
+        raise ValueError(
+            f"weights: {tuple(weights)!r} differ from the planner's {tuple(planner.weights)!r}; "
+            "the planner's are used, so give one or the other"
+        )
     w = np.asarray(planner.weights)
     gaps, worse, failures = [], 0, 0
     for i, st in enumerate(states):

@@ -9,6 +9,7 @@ The simulation knows planners only through the ``Planner`` protocol.
 from __future__ import annotations
 
 import copy
+import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,6 +41,9 @@ __all__ = [
 @dataclass(frozen=True)
 class StepState:
     """What a planner knows at step k: p_k, theta_{k-1}, the estimate and its covariance.
+
+    theta_{k-1} is the paper's name (eq. 1) for the heading before the control u_k, the
+    ``heading`` field (= ``Run.headings[k]``, indexed by state like every state series).
 
     **[I-6]** (SPEC section 3) never the true target or the true bias: every prediction a
     planner makes is computed from the estimate (x̂_T, b̂), which is the same as planning
@@ -479,10 +483,11 @@ class GridPlanner:
 
     def __init__(self, objective: str = "mmd", n: int = 101, decision=None) -> None:
         objective = resolve_objective(objective)
-        if not (isinstance(n, int) and 2 <= n <= 4001):
+        integer = isinstance(n, numbers.Integral) and not isinstance(n, bool | np.bool_)
+        if not (integer and 2 <= n <= 4001):
             raise ValueError(f"n: grid points per axis must be an integer in [2, 4001], got {n!r}")
         self.objective = objective
-        self.n = n
+        self.n = int(n)
         self.decision = _decision(decision)
 
     def describe(self) -> dict[str, Any]:

@@ -200,6 +200,7 @@ def plot_comparison(groups: dict, title: str = "", with_estimates: bool = True):
 _ITAE_UNITS = {
     "itae_localization": "m s²",
     "itae_bias_deg": "deg s²",
+    "itae_bias": "deg s²",  # `uavobs.reproduce`'s key: the bias ITAE in degrees
     "itae_bias_rad": "rad s²",
     "itae_observability": "s²",
 }

@@ -79,8 +79,12 @@ REPORT_FILES = (
 
 
 def mc_stats(x) -> dict[str, float]:
-    """Mean, std (ddof=1), median, IQR and count of a Monte Carlo sample."""
+    """Mean, std (ddof=1), median, quartiles q1 and q3, and count of a Monte Carlo sample.
+
+    The sample must not be empty (ValueError)."""
     x = np.asarray(x, dtype=float)
+    if x.size == 0:
+        raise ValueError("x: need at least one value")
     q1, q3 = np.percentile(x, [25, 75])
     return {
         "mean": float(np.mean(x)),
@@ -482,8 +486,10 @@ def reproduce(
 ) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the tables as plain data.
 
-    ``quick``: 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid and 2
-    algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds).
+    ``quick``: at most 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid
+    and 2 algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds), and the local-optima
+    test on 30 step problems (instead of 100). ``scenario``: the paper's by default; the
+    report's text follows the one given (its state count and starting estimate).
     """
     from uavobs.plots import plot_comparison, plot_itae_bars, png_bytes
 

@@ -10,7 +10,10 @@ __all__ = ["wrap", "bearing", "measure_bearing"]
 def wrap(angle: np.ndarray | float) -> np.ndarray | float:
     """Wrap an angle [rad] to [-pi, pi).
 
-    Every difference of two angles in uavobs goes through this function.
+    The reference angle wrap of uavobs: the numpy models wrap angle differences with it.
+    Two fast paths use equivalent forms that differ only at ±pi: the compound-eye clouds
+    (`uavobs.observability`'s ``_mod_two_pi``, which maps the (-2e-16, 0) edge to +pi) and
+    the CasADi model (``atan2(cross, dot)``).
     """
     out = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
     # np.mod of a tiny negative number rounds up to 2 pi, which would give +pi

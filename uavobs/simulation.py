@@ -2,9 +2,11 @@
 
 For k = 0..K-1: build the step problem from (p_k, theta_{k-1}, x-hat, P) -> planner ->
 u_k -> move with process noise -> measure Z_{k+1} from the true target -> EKF update ->
-record. One master seed spawns independent streams for the process noise, the
-measurement noise, the planner's compound-eye samples and the algorithm, so that changing
-the planner does not change the noise the UAV meets.
+record. theta_{k-1} is the paper's name (eq. 1) for the heading before u_k; the record
+stores it as ``Run.headings[k]``, index k being the state's. One master seed spawns
+independent streams for the process noise, the measurement noise, the planner's
+compound-eye samples and the algorithm, so that changing the planner does not change the
+noise the UAV meets.
 """
 
 from __future__ import annotations

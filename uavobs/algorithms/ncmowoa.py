@@ -843,10 +843,15 @@ def ncmowoa_arrays(
     tie-breaking permutation of `rank_and_crowding`) and the same array functions, so the
     final X, F and optimum are identical bit for bit — without pymoo's Population,
     Individual and Evaluator objects, whose bookkeeping costs several times the algorithm.
-    The keyword arguments are `NCMOWOA`'s. ``evaluate(X) -> (F, G)`` or ``(F, G, H)`` may
-    replace ``problem.evaluate`` (e.g. a vectorised model called directly); it must return
-    the values ``problem.evaluate`` would (G or H None where the problem has none). Uses
-    ``pop_size * (n_iter + 1)`` evaluations.
+    The keyword arguments are those of `NCMOWOA` that this engine supports (the ones in the
+    signature; not ``repair``, ``callback`` or pymoo's other ``Algorithm`` options), and
+    ``n_iter`` is both the run's length and the a-schedule's Tp. ``evaluate(X) -> (F, G)``
+    or ``(F, G, H)`` may replace ``problem.evaluate`` (e.g. a vectorised model called
+    directly); it must return the values ``problem.evaluate`` would (G or H None where the
+    problem has none). Uses ``pop_size * (n_iter + 1)`` evaluations when the initial
+    sampling has ``pop_size`` rows; each iteration evaluates one offspring per whale, so a
+    smaller sampling uses fewer while the population grows (4 rows, ``pop_size=12``,
+    ``n_iter=8``: 4 + 4 + 8 + 6 x 12 = 88).
     """
     check_int("n_iter", n_iter, 0)
     _check_options(pop_size, n_leaders, infeasible_leader, spiral_q, crowding_func)

@@ -139,7 +139,9 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     ``termination=None`` asks for pymoo's default convergence test, which NCMOWOA, MOPSO
     and MOEDO refuse for want of a horizon). ``pop_size`` must be at least 4 here (as a
     Scenario's population; the classes themselves take smaller ones). Unknown options
-    and non-boolean values of boolean options are a ValueError.
+    and non-boolean values of boolean options are a ValueError; ``eliminate_duplicates``
+    may also be a pymoo ``DuplicateElimination``, which NSGA-II takes as it is and
+    NCMOWOA and MOEDO only as pymoo's exact-copy defaults (another one is their TypeError).
     """
     if not isinstance(name, str) or name.lower() not in ALGORITHMS:
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
