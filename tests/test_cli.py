@@ -168,6 +168,35 @@ def test_a_filter_divergence_is_one_line_and_exit_1(tmp_path, capsys):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
+def test_a_run_whose_bound_is_not_computable_is_written_with_a_note(tmp_path, capsys):
+    # found by review: the PCRLB's LinAlgError after a finished run was reported as bad
+    # input ("uavobs: error: Singular matrix", exit 2) and the run was not written
+    p = tmp_path / "la.toml"
+    p.write_text("bearing_noise_std = 1e-6\nstate_process_noise = [1e6, 1e6, 3282806350.0]\n")
+    out = tmp_path / "o"
+    argv = ["simulate", "--algorithm", "grid", "--model", "moo2", "--steps", "3", "--seed"]
+    assert main([*argv, "40", "--scenario", str(p), "--out", str(out), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("uavobs: note: PCRLB: J_")
+    assert "Fig. 12 is drawn without it" in err
+    assert len(list(out.iterdir())) == 5
+
+
+def test_a_linalg_error_is_a_numerical_failure_exit_1(tmp_path, capsys, monkeypatch):
+    # numpy's LinAlgError is a ValueError, which the CLI took for bad input (exit 2)
+    import numpy as np
+
+    import uavobs.simulation
+
+    def fail(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(uavobs.simulation, "nees", fail)
+    argv = ["simulate", "--algorithm", "grid", "--steps", "2", "--quiet", "--out"]
+    assert main([*argv, str(tmp_path / "o")]) == 1
+    assert capsys.readouterr().err == "uavobs: error: numerical failure: Singular matrix\n"
+
+
 def test_simulate_with_the_unscented_filter(tmp_path, capsys):
     out = tmp_path / "sim"
     argv = ["simulate", "--algorithm", "grid", "--steps", "4", "--out", str(out), "--quiet"]

@@ -12,8 +12,10 @@ from uavobs.estimation import chi2_band
 from uavobs.metrics import grid_reference_front, igd_paper
 from uavobs.observability import CompoundEyeSamples, MMDObservability, j_hat
 from uavobs.pcrlb import information_matrices
+from uavobs.planners import GridPlanner
 from uavobs.problems import StepProblem
 from uavobs.sensing import wrap
+from uavobs.simulation import simulate
 
 
 class Unconstrained(Problem):
@@ -120,3 +122,91 @@ def test_pcrlb_needs_a_positive_definite_start():
 def test_empty_front_error_shows_the_given_shape():
     with pytest.raises(ValueError, match=r"got \(0,\)"):
         igd_paper([], [[0.0, 1.0]])
+
+
+# ---- found by the fuzz review (scenarios inside the allowed ranges, near their edges) ----
+
+
+def test_a_subnormal_error_rate_keeps_kappa_finite():
+    # ln(1/a) overflowed for a < 5.6e-309, so kappa = inf and J-hat sat at its cap: MOO1's
+    # f2 was constant; -ln(a) is finite for every positive float (744.4 at 5e-324)
+    from uavobs.observability import kappa_threshold
+
+    k = kappa_threshold(100, 5e-324)
+    assert k == pytest.approx(math.sqrt(2 / 100) * (1 + math.sqrt(2 * 744.4400719213812)))
+    assert kappa_threshold(100, 0.05) == pytest.approx(0.48759, abs=1e-5)
+
+
+def test_exact_kernel_sums_of_large_clouds_are_blocked():
+    # one m x m block was allocated per candidate (74.5 GiB at m = 100,000); above
+    # _DIRECT_CHUNK elements the sums are now taken in blocks of samples
+    import uavobs.observability as ob
+
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(size=300), rng.normal(size=(3, 300))
+    whole = ob._mean_kernel(x, y, 0.7), ob._self_mean_kernel(y, 0.7)
+    direct = np.exp(-((y[:, :, None] - x[None, None, :]) ** 2) / (2 * 0.49)).mean(axis=(1, 2))
+    np.testing.assert_allclose(whole[0], direct, rtol=1e-14)
+    chunk = ob._DIRECT_CHUNK
+    try:
+        ob._DIRECT_CHUNK = 1000  # 300 x 300 is now "too large": blocks of 3 samples
+        blocked = ob._mean_kernel(x, y, 0.7), ob._self_mean_kernel(y, 0.7)
+    finally:
+        ob._DIRECT_CHUNK = chunk
+    np.testing.assert_allclose(blocked[0], whole[0], rtol=1e-14)
+    np.testing.assert_allclose(blocked[1], whole[1], rtol=1e-14)
+
+
+def test_nees_of_a_numerically_singular_p_is_finite_or_inf_not_an_error():
+    # a P whose Cholesky succeeds but whose LU solve meets an exact zero pivot raised
+    # LinAlgError after a finished run (the CLI called it bad input, exit 2)
+    from uavobs.estimation import nees
+
+    assert nees(np.ones(3), np.diag([1.0, 0.0, 1.0])) == np.inf
+    np.testing.assert_array_equal(nees(np.ones((2, 3)), np.eye(3)), [3.0, 3.0])
+    sc = Scenario.paper().replace(
+        bearing_noise_std=math.radians(1e-6), state_process_noise=(1e6, 1e6, 1e6)
+    )
+    run = simulate(sc, GridPlanner("separation", n=5), seed=17, steps=3)
+    assert np.all(np.isfinite(run.nees)) and np.all(run.nees > 0)
+
+
+def test_an_uncomputable_pcrlb_is_its_own_error():
+    from uavobs.pcrlb import BoundUndefined, pcrlb_localization
+
+    sc = Scenario.paper().replace(
+        bearing_noise_std=math.radians(1e-6), state_process_noise=(1e6, 1e6, 1e6)
+    )
+    run = simulate(sc, GridPlanner("separation", n=5), seed=17, steps=3)
+    with pytest.raises(BoundUndefined, match=r"PCRLB: J_\d is singular in double precision"):
+        pcrlb_localization(run)
+
+
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        (
+            "estimate_cov_start",
+            (1e-306, 1.0, 1.0),
+            r"estimate_cov_start\[0\]: must be in "
+            r"\[1e-12, 1e12\] m², got 1e-306",
+        ),
+        (
+            "estimate_cov_start",
+            (1.0, 1.0, 1e20 * math.radians(1) ** 2),
+            r"estimate_cov_start\[2\]: must be in \[1e-12, 1e12\] rad² \(= \[3.28281e-9, "
+            r"3.28281e15\] deg²\), got 3.04617e16 rad² \(= 1e20 deg²\)",
+        ),
+        (
+            "state_process_noise",
+            (0.0, 0.0, 4e9 * math.radians(1) ** 2),
+            r"state_process_noise\[2\]: must be in \[0, 1e6\] rad² \(= \[0, 3.28281e9\] deg²\), "
+            r"got 1.21847e6 rad² \(= 4e9 deg²\)",
+        ),
+    ],
+)
+def test_variances_have_a_floor_and_the_bias_ones_name_both_units(field, value, message):
+    # a P0 variance of 1e-306 gave NEES = inf; the bias components' messages gave only rad²
+    # (a TOML file writes deg²), e.g. "got 3.046174197867086e+16" for a written 1e20
+    with pytest.raises(ValueError, match=message):
+        Scenario.paper().replace(**{field: value})

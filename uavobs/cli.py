@@ -12,6 +12,8 @@ import sys
 import tempfile
 from collections.abc import Sequence
 
+from numpy.linalg import LinAlgError
+
 __all__ = ["main"]
 
 
@@ -331,13 +333,13 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     # filters sharing --out never overwrite each other; the five files land as one set
     files = run.files(base)
     files[f"{base}_fig11_trajectory.png"] = png_bytes(plot_trajectory_and_turn_rate(run))
-    pcrlb = None
-    try:
-        from uavobs.pcrlb import pcrlb_localization
+    from uavobs.pcrlb import BoundUndefined, pcrlb_localization
 
+    try:
         pcrlb = pcrlb_localization(run)
-    except ImportError:
-        pass
+    except BoundUndefined as exc:  # the run is fine; its figure is drawn without the bound
+        pcrlb = None
+        print(f"uavobs: note: {exc}; Fig. 12 is drawn without it", file=sys.stderr)
     files[f"{base}_fig12_estimation.png"] = png_bytes(plot_estimation(run, pcrlb=pcrlb))
     s = run.summary()
     text = "\n".join(
@@ -456,6 +458,9 @@ def _main(argv: Sequence[str] | None) -> int:
         if a.command == "reproduce":
             return _cmd_reproduce(a)
         raise UsageError(f"unknown command {a.command!r}")
+    except LinAlgError as exc:  # a ValueError to numpy, but a numerical failure, not input
+        print(f"uavobs: error: numerical failure: {exc}", file=sys.stderr)
+        return 1
     except (UsageError, ValueError) as exc:  # bad input; anything else is a bug: traceback
         print(f"uavobs: error: {exc}", file=sys.stderr)
         return 2

@@ -46,10 +46,34 @@ def measurement_jacobian(x: np.ndarray, position: np.ndarray) -> np.ndarray:
 
 
 def nees(error: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """Normalised estimation error squared e^T P^-1 e; broadcasts over leading axes."""
+    """Normalised estimation error squared e^T P^-1 e; broadcasts over leading axes.
+
+    A P that is singular in double precision (an exact zero pivot in the LU solve) while
+    its Cholesky factorisation succeeds, as the filter's own check allows, gets
+    ||L^-1 e||² from that factor; a P with no Cholesky factor either gets inf.
+    """
     e = np.asarray(error, dtype=float)
-    sol = np.linalg.solve(P, e[..., None])[..., 0]
+    try:
+        sol = np.linalg.solve(P, e[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return _nees_by_cholesky(e, np.asarray(P, dtype=float))
     return np.einsum("...i,...i->...", e, sol)
+
+
+def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray:
+    from scipy.linalg import solve_triangular
+
+    shape = np.broadcast_shapes(e.shape[:-1], P.shape[:-2])
+    e_b = np.broadcast_to(e, (*shape, e.shape[-1])).reshape(-1, e.shape[-1])
+    P_b = np.broadcast_to(P, (*shape, *P.shape[-2:])).reshape(-1, *P.shape[-2:])
+    out = np.empty(len(e_b))
+    for i, (ei, Pi) in enumerate(zip(e_b, P_b, strict=True)):
+        try:
+            v = solve_triangular(np.linalg.cholesky(Pi), ei, lower=True)
+            out[i] = float(v @ v)
+        except np.linalg.LinAlgError:
+            out[i] = np.inf
+    return out.reshape(shape)
 
 
 def nis(innovation: np.ndarray | float, S: np.ndarray | float) -> np.ndarray:

@@ -70,7 +70,10 @@ def kappa_threshold(m: int, a: float = 0.05, B: float = 1.0) -> float:
         raise ValueError(f"error_rate: the error rate a must be in (0, 1), got {a!r}")
     if not B > 0.0:
         raise ValueError(f"kernel_bound: the kernel bound B must be > 0, got {B!r}")
-    return math.sqrt(2.0 * B / m) * (1.0 + math.sqrt(2.0 * math.log(1.0 / a)))
+    inv = 1.0 / a
+    # ln(1/a) as -ln(a) where 1/a overflows (a < 5.6e-309): finite for every positive float
+    log_inv = math.log(inv) if math.isfinite(inv) else -math.log(a)
+    return math.sqrt(2.0 * B / m) * (1.0 + math.sqrt(2.0 * log_inv))
 
 
 def _check_beta(beta: float) -> None:
@@ -83,13 +86,32 @@ def gaussian_kernel(s: np.ndarray, t: np.ndarray, beta: float = 1.0) -> np.ndarr
     return np.exp(-(d * d) / (2.0 * beta * beta))
 
 
+def _blocked_mean(a: np.ndarray, b: np.ndarray, c: float) -> float:
+    """mean_ij exp(c (a_i - b_j)²) in blocks of a's samples, for one m x m' block too large
+    for memory (more than _DIRECT_CHUNK elements)."""
+    rows = max(1, _DIRECT_CHUNK // max(1, len(b)))
+    total = 0.0
+    for s in range(0, len(a), rows):
+        d = a[s : s + rows, None] - b[None, :]
+        np.square(d, out=d)
+        d *= c
+        np.exp(d, out=d)
+        total += float(d.sum())
+    return total / (len(a) * len(b))
+
+
 def _mean_kernel(x: np.ndarray, y: np.ndarray, beta: float) -> np.ndarray:
-    """mean_ij k(x_i, y_j) for x (m,) and y (n, m'), chunked over n; returns (n,)."""
+    """mean_ij k(x_i, y_j) for x (m,) and y (n, m'), chunked over n (and, when one m x m'
+    block would exceed _DIRECT_CHUNK elements, over x's samples); returns (n,)."""
     n, m2 = y.shape
     m1 = x.shape[0]
     out = np.empty(n)
-    step = max(1, _DIRECT_CHUNK // max(1, m1 * m2))
     c = -0.5 / (beta * beta)
+    if m1 * m2 > _DIRECT_CHUNK:
+        for s in range(n):
+            out[s] = _blocked_mean(x, y[s], c)
+        return out
+    step = max(1, _DIRECT_CHUNK // max(1, m1 * m2))
     for s in range(0, n, step):
         d = y[s : s + step, None, :] - x[None, :, None]
         np.square(d, out=d)
@@ -100,11 +122,15 @@ def _mean_kernel(x: np.ndarray, y: np.ndarray, beta: float) -> np.ndarray:
 
 
 def _self_mean_kernel(y: np.ndarray, beta: float) -> np.ndarray:
-    """mean_ij k(y_i, y_j) per row of y (n, m); returns (n,)."""
+    """mean_ij k(y_i, y_j) per row of y (n, m) (blocked as `_mean_kernel`); returns (n,)."""
     n, m = y.shape
     out = np.empty(n)
-    step = max(1, _DIRECT_CHUNK // max(1, m * m))
     c = -0.5 / (beta * beta)
+    if m * m > _DIRECT_CHUNK:
+        for s in range(n):
+            out[s] = _blocked_mean(y[s], y[s], c)
+        return out
+    step = max(1, _DIRECT_CHUNK // max(1, m * m))
     for s in range(0, n, step):
         blk = y[s : s + step]
         d = blk[:, :, None] - blk[:, None, :]

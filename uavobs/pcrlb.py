@@ -30,12 +30,30 @@ from uavobs.estimation import is_spd, measurement_jacobian
 from uavobs.scenario import Scenario
 
 __all__ = [
+    "BoundUndefined",
     "information_matrices",
     "pcrlb",
     "pcrlb_localization",
     "pcrlb_bias",
     "rmse_ratio",
 ]
+
+
+class BoundUndefined(ArithmeticError):
+    """An information matrix of the recursion is singular in double precision (e.g. a
+    bearing noise variance R so small that H^T H / R swamps the prior): the bound is not
+    computable there, though the run itself may be fine."""
+
+
+def _inverse(J: np.ndarray, what: str, R: float) -> np.ndarray:
+    try:
+        return np.linalg.inv(J)
+    except np.linalg.LinAlgError:
+        raise BoundUndefined(
+            f"PCRLB: {what} is singular in double precision (bearing noise variance "
+            f"R = {R:.3g} rad² against information entries up to "
+            f"{float(np.max(np.abs(J))):.3g}); the bound is not computable for this run"
+        ) from None
 
 
 def _positions_and_scenario(
@@ -94,7 +112,10 @@ def information_matrices(
     J[0] = np.linalg.inv(P0)
     static = not np.any(Qx)
     for k in range(len(positions) - 1):
-        prior = J[k] if static else np.linalg.inv(np.linalg.inv(J[k]) + Qx)
+        if static:
+            prior = J[k]
+        else:
+            prior = _inverse(_inverse(J[k], f"J_{k}", R) + Qx, f"J_{k}^-1 + Qx", R)
         J[k + 1] = prior + info[k]
     return 0.5 * (J + np.transpose(J, (0, 2, 1)))
 
@@ -116,9 +137,14 @@ def pcrlb(run_or_positions, scenario: Scenario | None = None, **kwargs) -> np.nd
     """The posterior Cramér–Rao bound B_k = J_k^-1 (K + 1, 3, 3) [m², m rad, rad²].
 
     ``run_or_positions`` is a ``Run`` (its positions and scenario) or positions (K + 1, 2)
-    with ``scenario``; keyword arguments go to ``information_matrices``.
+    with ``scenario``; keyword arguments go to ``information_matrices``. `BoundUndefined`
+    when a J_k is singular in double precision.
     """
-    return np.linalg.inv(information_matrices(run_or_positions, scenario, **kwargs))
+    J = information_matrices(run_or_positions, scenario, **kwargs)
+    R = kwargs.get("R")
+    if R is None:
+        R = _positions_and_scenario(run_or_positions, scenario)[1].R
+    return _inverse(J, "an information matrix J_k", float(R))
 
 
 def pcrlb_localization(run, scenario: Scenario | None = None, **kwargs) -> np.ndarray:

@@ -91,6 +91,35 @@ def _check_real(
     return v
 
 
+MIN_VARIANCE = 1e-12
+"""Smallest initial variance [m² or rad²] of ``estimate_cov_start``: far below any prior that
+matters (1 µm, 1 µrad), and far enough from underflow that NEES and the PCRLB stay finite
+for every allowed error (a variance of 1e-306 gave NEES = inf at the first step)."""
+
+
+def _check_variance(name: str, v: Any, lo: float, hi: float, bias: bool) -> float:
+    """A variance field [m², or rad² for the bias (``bias``)]: the bias's range and a rejected
+    value are shown in rad² and in deg², the unit of TOML files and the CLI."""
+
+    def g(x: float) -> str:  # 1e12 and 1e-09, not 1e+12 and 1e+06
+        mant, _, exp = f"{x:.6g}".partition("e")
+        return f"{mant}e{int(exp)}" if exp else mant
+
+    if not bias:
+        return _check_real(name, v, lo, hi, rng=f"[{g(lo)}, {g(hi)}] m²")
+    d2 = math.degrees(math.degrees(1.0))
+    rng = f"[{g(lo)}, {g(hi)}] rad² (= [{g(lo * d2)}, {g(hi * d2)}] deg²)"
+    try:
+        return _check_real(name, v, lo, hi, rng=rng)
+    except ValueError:
+        if not (_is_number(v) and math.isfinite(float(v))):
+            raise
+        x = float(v)
+        # six digits, unless they round the value into the range: then every digit
+        rad2, deg2 = (repr(x), repr(x * d2)) if lo <= float(g(x)) <= hi else (g(x), g(x * d2))
+        raise ValueError(f"{name}: must be in {rng}, got {rad2} rad² (= {deg2} deg²)") from None
+
+
 def _show_angle(v: float, per_second: bool = False, shortest: bool = False) -> str:
     """An angle (or, ``per_second``, a turn rate) given in radians, as the user may have
     written it in either unit: to six significant digits, or (``shortest``) every digit
@@ -291,14 +320,7 @@ class Scenario:
         set_(
             "estimate_cov_start",
             tuple(
-                _check_real(
-                    f"estimate_cov_start[{i}]",
-                    v,
-                    0,
-                    1e12,
-                    lo_open=True,
-                    rng="(0, 1e12] (m² or rad²)",
-                )
+                _check_variance(f"estimate_cov_start[{i}]", v, MIN_VARIANCE, 1e12, i == 2)
                 for i, v in enumerate(ec)
             ),
         )
@@ -306,7 +328,7 @@ class Scenario:
         set_(
             "state_process_noise",
             tuple(
-                _check_real(f"state_process_noise[{i}]", v, 0, 1e6, rng="[0, 1e6]")
+                _check_variance(f"state_process_noise[{i}]", v, 0.0, 1e6, i == 2)
                 for i, v in enumerate(sp)
             ),
         )
