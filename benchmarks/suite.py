@@ -11,8 +11,8 @@ the median and IQR per problem x algorithm, the count of runs with a feasible re
 a Wilcoxon rank-sum test (``scipy.stats.mannwhitneyu``, two-sided) of each algorithm
 against NSGA-II on pymoo IGD.
 
-    python benchmarks/suite.py                 # full suite, 11 seeds: 13 min on 2 cores
-    python benchmarks/suite.py --quick         # ZDT1, ZDT3, BNH, MW2, 3 seeds: about 1 min
+    python benchmarks/suite.py                 # full suite, 11 seeds: about 35 min on 2 cores
+    python benchmarks/suite.py --quick         # ZDT1, ZDT3, BNH, MW2, 3 seeds: about 3.5 min
 
 Writes ``<out>/suite.md`` and ``<out>/suite.csv`` (``suite_quick.*`` with ``--quick``),
 atomically.
@@ -46,6 +46,7 @@ from scipy.stats import mannwhitneyu
 
 from uavobs.algorithms.registry import ALGORITHMS, get_algorithm
 from uavobs.metrics import pymoo_indicators, reference_front
+from uavobs.reproduce import holm
 
 __all__ = [
     "PROBLEMS",
@@ -382,6 +383,7 @@ def summarize(df: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
         for col in ("igd", "igd_paper", "gd_paper", "hv"):
             row[f"{col}_median"] = float(g[col].median()) if g[col].notna().any() else np.nan
             row[f"{col}_iqr"] = _iqr(g[col])
+        row["n_points_median"] = float(g["n_points"].median())
         row["wall_s_median"] = float(g["wall_s"].median())
         base = df[(df["problem"] == prob) & (df["algorithm"] == baseline)]
         if len(base):
@@ -391,7 +393,30 @@ def summarize(df: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
         row["p_vs_baseline"] = p
         row["sign"] = sign
         rows.append(row)
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    # Holm's correction over each algorithm's column (its tests against the baseline, one
+    # per problem): the sign a family-wise 5 % level would give
+    out["p_holm"] = np.nan
+    out["sign_holm"] = ""
+    for _algo, g in out.groupby("algorithm", sort=False):
+        adj = holm({i: float(p) for i, p in zip(g.index, g["p_vs_baseline"], strict=True)})
+        for i, p in adj.items():
+            out.loc[i, "p_holm"] = p
+            if np.isfinite(p):
+                s = out.loc[i, "sign"]
+                out.loc[i, "sign_holm"] = s if p < ALPHA else "="
+    return out
+
+
+def perfect_front_igd(n_points: Sequence[int] = (50, 100, 200)) -> dict[int, float]:
+    """pymoo IGD of ZDT1's exact front sampled at n evenly spaced f1 values, against the
+    suite's 1000-point reference: what the number of points alone does to the score."""
+    ref, _ = reference_front_for("zdt1")
+    out = {}
+    for n in n_points:
+        f1 = np.linspace(0.0, 1.0, n)
+        out[int(n)] = float(IGD(ref)(np.column_stack([f1, 1.0 - np.sqrt(f1)])))
+    return out
 
 
 # ----------------------------------------------------------------------------------------
@@ -502,6 +527,22 @@ def render_markdown(
         "scipy's normal approximation then corrects the variance for ties."
     )
     L.append(
+        f"- The signs are per cell at {ALPHA}, not corrected for the "
+        f"{len(problems)} tests in each algorithm's column; the tally row with Holm's "
+        "correction per column (family-wise 5 %) follows the matrix."
+    )
+    ideal = perfect_front_igd()
+    L.append(
+        "- IGD depends on how many points a result has, not only on where they lie: ZDT1's "
+        "exact front sampled at "
+        + ", ".join(f"{n} evenly spaced points scores {v:.3g}" for n, v in ideal.items())
+        + " against this 1000-point reference. The algorithms return fronts of different "
+        "sizes (median points scored per cell below): NSGA-III's `opt` keeps at most one "
+        "point per reference direction (50), pymoo's MOPSO-CD its archive (up to 200), the "
+        "others up to their population of 100, so part of a difference between those cells "
+        "is the number of points."
+    )
+    L.append(
         "- A cell marked (k/n) is the median of its k feasible runs only: it can look better "
         "than a cell of an algorithm that is feasible more often; the rank test, which counts "
         "each failed run as worst, is the comparison."
@@ -559,6 +600,22 @@ def render_markdown(
             s = summary[summary["algorithm"] == a]["sign"]
             tally.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
         L.append("| **+/=/-** | " + " | ".join(tally) + " |")
+        tally_holm = []
+        for a in algorithms:
+            if a == baseline:
+                tally_holm.append("baseline")
+                continue
+            s = summary[summary["algorithm"] == a]["sign_holm"]
+            tally_holm.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
+        L.append("| **+/=/-, Holm per column** | " + " | ".join(tally_holm) + " |")
+    L.append("")
+
+    L.append("## Median number of points scored (feasible, distinct, non-dominated)\n")
+    L.append("| problem | " + " | ".join(algorithms) + " |")
+    L.append("|---|" + "---|" * len(algorithms))
+    for p in problems:
+        cells = [f"{S.loc[(p, a)]['n_points_median']:.0f}" for a in algorithms]
+        L.append(f"| {PROBLEMS[p].label} | " + " | ".join(cells) + " |")
     L.append("")
 
     L.append("## Full table\n")
@@ -566,9 +623,9 @@ def render_markdown(
         "| problem | algorithm | feasible | IGD median | IGD IQR | IGD_paper median | "
         "IGD_paper IQR | GD_paper median | GD_paper IQR | HV median | HV IQR | p vs "
         + baseline
-        + " | sign | wall s (median) |"
+        + " | sign | p Holm | sign Holm | points (median) | wall s (median) |"
     )
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for p in problems:
         for a in algorithms:
             r = S.loc[(p, a)]
@@ -579,7 +636,10 @@ def render_markdown(
                 f"{_fmt(r['gd_paper_median'])} | {_fmt(r['gd_paper_iqr'], 2)} | "
                 f"{_fmt(r['hv_median'])} | {_fmt(r['hv_iqr'], 2)} | "
                 f"{'—' if a == baseline else _fmt_p(r['p_vs_baseline'])} | "
-                f"{'' if a == baseline else r['sign']} | {r['wall_s_median']:.2f} |"
+                f"{'' if a == baseline else r['sign']} | "
+                f"{'—' if a == baseline else _fmt_p(r['p_holm'])} | "
+                f"{'' if a == baseline else r['sign_holm']} | "
+                f"{r['n_points_median']:.0f} | {r['wall_s_median']:.2f} |"
             )
     L.append("")
     wall = df.groupby("algorithm", sort=False)["wall_s"].sum()
