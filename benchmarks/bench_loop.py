@@ -186,8 +186,8 @@ def run(repeats: int = 3, steps: int = 300, limit: float = LIMIT_S, threads: boo
         f"median {w_pymoo:.2f} s of {repeats} ({', '.join(f'{w:.2f}' for w in walls_pymoo)}), "
         f"{w_pymoo / steps * 1e3:.1f} ms/step -> default is {w_pymoo / wall:.2f}x faster; "
         f"identical trajectory and decisions: {same_run(fast, slow)}",
-        f"planner time per step (Run.step_time): mean {np.mean(fast.step_time) * 1e3:.2f} ms, "
-        f"max {np.max(fast.step_time) * 1e3:.2f} ms",
+        "planner time per step (Run.step_time, last repeat): "
+        f"mean {np.mean(fast.step_time) * 1e3:.2f} ms, max {np.max(fast.step_time) * 1e3:.2f} ms",
     ]
     prof_lines, parts = profile(steps)
     lines += prof_lines

@@ -2,7 +2,8 @@
 
 Step problems are taken at 7 points of the paper loop (seed 0, steps 0, 50, ..., 299) and
 re-posed with m = 25, 50, 100, 200, 400 compound-eye samples. For each m (medians over the
-7 states and ``--repeats`` rounds):
+7 states and ``--repeats`` rounds; every setting, m and (N, Tp) alike, is measured once in
+each round, so load that comes and goes spreads over the rows instead of spoiling one):
 
 * the MOO1 objective of one step, 31 batches of 50 candidate controls (1,550 evaluations)
   drawn uniformly in the control bounds, with the default series kernel sums and with the
@@ -71,38 +72,42 @@ def run(repeats: int = 3, plot: bool = True) -> dict:
     U = np.column_stack(
         [rng.uniform(*sc0.speed_bounds, 1550), rng.uniform(*sc0.turn_rate_bounds, 1550)]
     )
-    rows_m = []
-    for m in MS:
-        sc = sc0.replace(mmd_samples=m)
-        sts = [replace(s, scenario=sc) for s in base]
-        series, direct, step = [], [], []
-        for _ in range(repeats):
-            for st in sts:
-                series.append(_objective_time(st.problem("mmd"), U, 31))
-                direct.append(
+    # rounds outermost, every setting once per round: a burst of load then spoils one
+    # sample of every row, not a whole row (the medians are over the rounds and states)
+    sts_m = {m: [replace(s, scenario=sc0.replace(mmd_samples=m)) for s in base] for m in MS}
+    t_m: dict[int, dict[str, list[float]]] = {
+        m: {"series": [], "direct": [], "step": []} for m in MS
+    }
+    planners = {(N, Tp): ParetoPlanner("ncmowoa", "mmd", pop_size=N, n_iter=Tp) for N, Tp in NTP}
+    t_n: dict[tuple[int, int], list[float]] = {key: [] for key in NTP}
+    for _ in range(repeats):
+        for m in MS:
+            for st in sts_m[m]:
+                t_m[m]["series"].append(_objective_time(st.problem("mmd"), U, 31))
+                t_m[m]["direct"].append(
                     _objective_time(st.problem("mmd", mmd_method="direct"), U, 3) * 31 / 3
                 )
                 t0 = time.perf_counter()
                 ParetoPlanner("ncmowoa", "mmd").plan(st)
-                step.append(time.perf_counter() - t0)
-        rows_m.append(
-            dict(
-                m=m,
-                series_ms=statistics.median(series) * 1e3,
-                direct_ms=statistics.median(direct) * 1e3,
-                step_ms=statistics.median(step) * 1e3,
-            )
-        )
-    rows_n = []
-    for N, Tp in NTP:
-        planner = ParetoPlanner("ncmowoa", "mmd", pop_size=N, n_iter=Tp)
-        times = []
-        for _ in range(repeats):
+                t_m[m]["step"].append(time.perf_counter() - t0)
+        for key in NTP:
             for st in base:
                 t0 = time.perf_counter()
-                planner.plan(st)
-                times.append(time.perf_counter() - t0)
-        rows_n.append(dict(N=N, Tp=Tp, evals=N * (Tp + 1), step_ms=statistics.median(times) * 1e3))
+                planners[key].plan(st)
+                t_n[key].append(time.perf_counter() - t0)
+    rows_m = [
+        dict(
+            m=m,
+            series_ms=statistics.median(t_m[m]["series"]) * 1e3,
+            direct_ms=statistics.median(t_m[m]["direct"]) * 1e3,
+            step_ms=statistics.median(t_m[m]["step"]) * 1e3,
+        )
+        for m in MS
+    ]
+    rows_n = [
+        dict(N=N, Tp=Tp, evals=N * (Tp + 1), step_ms=statistics.median(t_n[(N, Tp)]) * 1e3)
+        for N, Tp in NTP
+    ]
 
     ms = [r["m"] for r in rows_m]
     lines = [

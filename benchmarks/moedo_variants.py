@@ -3,8 +3,9 @@
 ``variant="paper"`` (default: elitist rank-and-crowding selection fed back as the winners)
 against ``variant="matlab"`` (the public code: first-objective ordering, unconditional
 replacement, an archive never fed back), pop 100, 250 generations (25,000 evaluations),
-pymoo IGD on pymoo's own fronts, seeds 1..n. A variant that ends with no feasible point
-counts as a failure (shown as "-" and left out of the median).
+pymoo IGD as in the suite (`suite.py`: its 1000-point reference fronts, scored on the
+feasible, distinct, non-dominated points of ``res.opt``), seeds 1..n. A variant that ends
+with no feasible point counts as a failure (shown as "-" and left out of the median).
 
 Then the distinct winners of the paper variant on ZDT1 with 40 winners, per generation
 (clipping to the bounds makes copies; a slot whose winner and memoryless row are both one
@@ -16,8 +17,10 @@ copy keeps returning it), for 11- and 31-generation runs.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 from pymoo.indicators.igd import IGD
@@ -26,13 +29,17 @@ from pymoo.problems import get_problem
 
 from uavobs.algorithms import MOEDO
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from suite import final_points, make_problem, reference_front_for  # noqa: E402
+
 PROBLEMS = ("zdt1", "zdt3", "bnh", "mw2")
 
 
-def _igd(problem, res) -> float:
-    if res.F is None or not np.all(res.opt.get("feas")):
+def _igd(name: str, res) -> float:
+    P = final_points(res)[0]
+    if len(P) == 0:
         return float("nan")
-    return float(IGD(problem.pareto_front())(res.F))
+    return float(IGD(reference_front_for(name)[0])(P))
 
 
 def main() -> None:
@@ -40,9 +47,12 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3, help="seeds 1..n (default 3)")
     a = ap.parse_args()
     seeds = range(1, a.seeds + 1)
-    print(f"pop 100, 250 generations (25,000 evaluations), pymoo IGD, seeds 1..{a.seeds}")
+    print(
+        f"pop 100, 250 generations (25,000 evaluations), pymoo IGD against the suite's "
+        f"reference fronts, seeds 1..{a.seeds}"
+    )
     for name in PROBLEMS:
-        problem = get_problem(name)
+        problem = make_problem(name)
         for variant in ("paper", "matlab"):
             t0 = time.perf_counter()
             vals = []
@@ -52,7 +62,7 @@ def main() -> None:
                     res = minimize(
                         problem, MOEDO(pop_size=100, variant=variant), ("n_gen", 250), seed=s
                     )
-                vals.append(_igd(problem, res))
+                vals.append(_igd(name, res))
             v = np.array(vals)
             ok = np.isfinite(v)
             med = f"{np.median(v[ok]):.3g}" if ok.any() else "-"

@@ -8,9 +8,10 @@ distance, its own random streams), runs the same budget (pop 100, 249 WOA iterat
 after the initial population = 25,000 evaluations) on the same seeds, and Fisher's exact
 test compares the counts of seeds that end with a feasible first front.
 
-Two leader rules of the second code: ``objectives`` (the three most crowded of the first
-front ranked on objectives only, the literal reading of §6) and ``feasible`` (of the
-feasible members' first front when there are any, ours by default, [I-8]).
+Two leader rules of the second code: ``objectives`` (the three least crowded, i.e. of
+largest crowding distance, of the first front ranked on objectives only, the literal
+reading of §6) and ``feasible`` (of the feasible members' first front when there are any,
+ours by default, [I-8]).
 
     python benchmarks/ncmowoa_mw1_independent.py [--seeds 22]
 """
