@@ -555,6 +555,7 @@ def test_a_fractional_limit_below_one_stops_after_the_initial_population(cls, te
     np.testing.assert_array_equal(res.F, one.F)  # the same run as ("n_gen", 1)
 
 
+@pytest.mark.parametrize("in_place", [False, True])
 @pytest.mark.parametrize(
     "make, archive",
     [
@@ -563,7 +564,7 @@ def test_a_fractional_limit_below_one_stops_after_the_initial_population(cls, te
         (lambda: MOEDO(pop_size=20, variant="matlab"), "edo_archive"),
     ],
 )
-def test_a_callbacks_edit_of_pop_leaves_the_archives_alone(make, archive):
+def test_a_callbacks_edit_of_pop_leaves_the_archives_alone(make, archive, in_place):
     # found by review: the repository, pbest and MOEDO-matlab's archive held the very
     # Individuals of ``pop``, so setting values on a particle rewrote archive members
     # (5 of 7 repository members, 16 of 20 pbests), which broke the non-dominated repository
@@ -576,8 +577,12 @@ def test_a_callbacks_edit_of_pop_leaves_the_archives_alone(make, archive):
         if algorithm.n_gen == 3:
             seen["before"] = getattr(algorithm, archive).get("F").copy()
             for ind in algorithm.pop:
-                ind.set("X", xb.copy())
-                ind.set("F", fb.copy())
+                if in_place:  # the arrays themselves (a shallow copy would share them)
+                    ind.X[:] = xb
+                    ind.F[:] = fb
+                else:
+                    ind.set("X", xb.copy())
+                    ind.set("F", fb.copy())
             seen["after"] = getattr(algorithm, archive).get("F").copy()
 
     minimize(p, make(), ("n_gen", 4), seed=1, callback=edit)
@@ -634,3 +639,22 @@ def test_the_registrys_mopso_cd_pickles_like_pymoos_mid_run():
     while clone.has_next():
         clone.next()
     np.testing.assert_array_equal(clone.result().F, algo.result().F)
+
+
+def test_an_owned_copy_shares_no_array_but_the_config():
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.core.population import Population
+
+    from uavobs.algorithms._own import owned_copy
+
+    pop = Population.new(X=np.array([[0.2, 0.4]]))
+    Evaluator().eval(get_problem("bnh"), pop)
+    pop.set("V", np.ones((1, 2)))
+    ind = pop[0]
+    c = owned_copy(ind)
+    assert c is not ind and type(c) is type(ind) and c.config is ind.config
+    for key in ("X", "F", "G", "CV", "V"):
+        np.testing.assert_array_equal(c.get(key), ind.get(key))
+        assert not np.shares_memory(c.get(key), ind.get(key)), key
+    ind.evaluated.add("dF")
+    assert "dF" not in c.evaluated

@@ -147,12 +147,26 @@ def test_exact_kernel_sums_of_large_clouds_are_blocked():
     whole = ob._mean_kernel(x, y, 0.7), ob._self_mean_kernel(y, 0.7)
     direct = np.exp(-((y[:, :, None] - x[None, None, :]) ** 2) / (2 * 0.49)).mean(axis=(1, 2))
     np.testing.assert_allclose(whole[0], direct, rtol=1e-14)
+    import tracemalloc
+
+    def peak(f):
+        tracemalloc.start()
+        try:
+            return f(), tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    _, whole_peak = peak(lambda: ob._self_mean_kernel(y, 0.7))
+    assert whole_peak >= 300 * 300 * 8  # one 300 x 300 block of float64 at once
     chunk = ob._DIRECT_CHUNK
     try:
         ob._DIRECT_CHUNK = 1000  # 300 x 300 is now "too large": blocks of 3 samples
-        blocked = ob._mean_kernel(x, y, 0.7), ob._self_mean_kernel(y, 0.7)
+        (bm, bm_peak) = peak(lambda: ob._mean_kernel(x, y, 0.7))
+        (bs, bs_peak) = peak(lambda: ob._self_mean_kernel(y, 0.7))
     finally:
         ob._DIRECT_CHUNK = chunk
+    assert max(bm_peak, bs_peak) < 100_000  # blocks of 3 x 300, never the whole block
+    blocked = bm, bs
     np.testing.assert_allclose(blocked[0], whole[0], rtol=1e-14)
     np.testing.assert_allclose(blocked[1], whole[1], rtol=1e-14)
 
@@ -195,12 +209,12 @@ def test_an_uncomputable_pcrlb_is_its_own_error():
             "estimate_cov_start",
             (1.0, 1.0, 1e20 * math.radians(1) ** 2),
             r"estimate_cov_start\[2\]: must be in \[1e-12, 1e12\] rad² \(= \[3.28281e-9, "
-            r"3.28281e15\] deg²\), got 3.04617e16 rad² \(= 1e20 deg²\)",
+            r"3.2828e15\] deg²\), got 3.04617e16 rad² \(= 1e20 deg²\)",
         ),
         (
             "state_process_noise",
             (0.0, 0.0, 4e9 * math.radians(1) ** 2),
-            r"state_process_noise\[2\]: must be in \[0, 1e6\] rad² \(= \[0, 3.28281e9\] deg²\), "
+            r"state_process_noise\[2\]: must be in \[0, 1e6\] rad² \(= \[0, 3.2828e9\] deg²\), "
             r"got 1.21847e6 rad² \(= 4e9 deg²\)",
         ),
     ],
@@ -210,3 +224,32 @@ def test_variances_have_a_floor_and_the_bias_ones_name_both_units(field, value, 
     # (a TOML file writes deg²), e.g. "got 3.046174197867086e+16" for a written 1e20
     with pytest.raises(ValueError, match=message):
         Scenario.paper().replace(**{field: value})
+
+
+def test_the_deg2_bounds_a_message_shows_load_from_a_toml_file(tmp_path):
+    # found by review: the shown upper bound 3.28281e15 deg² was itself rejected (rounded
+    # outward); the bounds are now rounded into the range
+    p = tmp_path / "edge.toml"
+    p.write_text(
+        "estimate_cov_start = [225.0, 225.0, 3.2828e15]\nstate_process_noise = [0, 0, 3.2828e9]\n"
+    )
+    sc = Scenario.from_toml(p)
+    assert sc.estimate_cov_start[2] <= 1e12 and sc.state_process_noise[2] <= 1e6
+    p.write_text("estimate_cov_start = [225.0, 225.0, 3.28281e-9]\n")
+    assert Scenario.from_toml(p).estimate_cov_start[2] >= 1e-12
+
+
+@pytest.mark.parametrize(
+    "R, match", [(1e-30, "non-positive or non-finite variance"), (5e-324, "overflows")]
+)
+def test_a_nearly_singular_or_overflowing_bound_is_bound_undefined(R, match):
+    # found by review: only an exactly singular J_k raised; a nearly singular one gave
+    # negative variances (a NaN localization bound) without a word, R = 5e-324 inf/NaN
+    from uavobs.pcrlb import BoundUndefined, pcrlb
+
+    sc = Scenario.paper().replace(
+        bearing_noise_std=math.radians(1e-6), state_process_noise=(1e6, 1e6, 1e6)
+    )
+    run = simulate(sc, GridPlanner("separation", n=5), seed=17, steps=3)
+    with pytest.raises(BoundUndefined, match=match):
+        pcrlb(run, R=R)

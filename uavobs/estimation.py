@@ -73,7 +73,7 @@ def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray:
             out[i] = float(v @ v)
         except np.linalg.LinAlgError:
             out[i] = np.inf
-    return out.reshape(shape)
+    return out[0] if shape == () else out.reshape(shape)
 
 
 def nis(innovation: np.ndarray | float, S: np.ndarray | float) -> np.ndarray:

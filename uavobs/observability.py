@@ -70,6 +70,7 @@ def kappa_threshold(m: int, a: float = 0.05, B: float = 1.0) -> float:
         raise ValueError(f"error_rate: the error rate a must be in (0, 1), got {a!r}")
     if not B > 0.0:
         raise ValueError(f"kernel_bound: the kernel bound B must be > 0, got {B!r}")
+    a = float(a)  # a numpy scalar would warn on the overflow below
     inv = 1.0 / a
     # ln(1/a) as -ln(a) where 1/a overflows (a < 5.6e-309): finite for every positive float
     log_inv = math.log(inv) if math.isfinite(inv) else -math.log(a)

@@ -86,7 +86,9 @@ def information_matrices(
 
     J_0 = P0^-1 and J_{k+1} = (J_k^-1 + Qx)^-1 + H(p_{k+1})^T H(p_{k+1}) / R, with H at the
     scenario's true target and bias (see the module docstring). P0, Qx and R default to
-    the scenario's EKF settings. Units: 1/m², 1/(m rad), 1/rad².
+    the scenario's EKF settings. Units: 1/m², 1/(m rad), 1/rad². With state process noise
+    the recursion inverts each J_k: `BoundUndefined` where one is singular in double
+    precision.
     """
     positions, sc = _positions_and_scenario(run_or_positions, scenario)
     P0 = sc.P0 if P0 is None else _matrix("P0", P0)
@@ -107,7 +109,13 @@ def information_matrices(
         raise ValueError(f"R: must be a positive variance [rad²], got {R}")
     x_true = np.array([*sc.target, sc.bias])
     H = measurement_jacobian(x_true, positions[1:])  # (K, 3): bearings after each move
-    info = np.einsum("ki,kj->kij", H, H) / R
+    with np.errstate(over="ignore"):
+        info = np.einsum("ki,kj->kij", H, H) / R
+    if not np.all(np.isfinite(info)):
+        raise BoundUndefined(
+            f"PCRLB: the bearing information H^T H / R overflows (R = {R:.3g} rad²): the "
+            "bound is not computable for this run"
+        )
     J = np.empty((len(positions), 3, 3))
     J[0] = np.linalg.inv(P0)
     static = not np.any(Qx)
@@ -144,7 +152,20 @@ def pcrlb(run_or_positions, scenario: Scenario | None = None, **kwargs) -> np.nd
     R = kwargs.get("R")
     if R is None:
         R = _positions_and_scenario(run_or_positions, scenario)[1].R
-    return _inverse(J, "an information matrix J_k", float(R))
+    B = _inverse(J, "an information matrix J_k", float(R))
+    diag = np.diagonal(B, axis1=1, axis2=2)
+    bad = ~np.all(np.isfinite(B), axis=(1, 2)) | np.any(diag <= 0.0, axis=1)
+    if bad.any():
+        # J_k nearly singular: its inverse comes out with rounding-sized, even negative,
+        # variances (or overflows)
+        k = int(np.flatnonzero(bad)[0])
+        raise BoundUndefined(
+            f"PCRLB: B_{k} = J_{k}^-1 has a non-positive or non-finite variance "
+            f"(diagonal {np.array2string(diag[k], precision=3)}); J_{k} is singular in double "
+            f"precision (bearing noise variance R = {float(R):.3g} rad²): the bound is not "
+            "computable for this run"
+        )
+    return B
 
 
 def pcrlb_localization(run, scenario: Scenario | None = None, **kwargs) -> np.ndarray:

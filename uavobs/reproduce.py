@@ -488,7 +488,8 @@ def reproduce(
 
     ``quick``: at most 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid
     and 2 algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds), and the local-optima
-    test on 30 step problems (instead of 100). ``scenario``: the paper's by default; the
+    test on 30 step problems (instead of 100; MOO1, whose solves are slow, on a fifth of
+    them, at least 5). ``scenario``: the paper's by default; the
     report's text follows the one given (its state count and starting estimate).
     """
     from uavobs.plots import plot_comparison, plot_itae_bars, png_bytes

@@ -93,7 +93,7 @@ def _check_real(
 
 MIN_VARIANCE = 1e-12
 """Smallest initial variance [m² or rad²] of ``estimate_cov_start``: far below any prior that
-matters (1 µm, 1 µrad), and far enough from underflow that NEES and the PCRLB stay finite
+matters (1 µm, 1 µrad), and far enough from underflow that the initial NEES stays finite
 for every allowed error (a variance of 1e-306 gave NEES = inf at the first step)."""
 
 
@@ -107,8 +107,14 @@ def _check_variance(name: str, v: Any, lo: float, hi: float, bias: bool) -> floa
 
     if not bias:
         return _check_real(name, v, lo, hi, rng=f"[{g(lo)}, {g(hi)}] m²")
+    def inward(x: float, up: bool) -> str:  # six digits, rounded into the range
+        if x == 0.0:
+            return "0"
+        scale = 10.0 ** (math.floor(math.log10(abs(x))) - 5)
+        return g((math.ceil(x / scale) if up else math.floor(x / scale)) * scale)
+
     d2 = math.degrees(math.degrees(1.0))
-    rng = f"[{g(lo)}, {g(hi)}] rad² (= [{g(lo * d2)}, {g(hi * d2)}] deg²)"
+    rng = f"[{g(lo)}, {g(hi)}] rad² (= [{inward(lo * d2, True)}, {inward(hi * d2, False)}] deg²)"
     try:
         return _check_real(name, v, lo, hi, rng=rng)
     except ValueError:

@@ -85,6 +85,7 @@ from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.util.display.multi import MultiObjectiveOutput
 
 from uavobs._checks import check_eliminate_duplicates, check_int
+from uavobs.algorithms._own import owned_copy
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts
 from uavobs.algorithms._termination import (
     check_algorithm_kwargs,
@@ -355,7 +356,7 @@ class MOEDO(Algorithm):
                 self.problem, infills, n_survive=self.pop_size, random_state=self.random_state
             )
             # the archive owns its members: a callback's edit of ``pop`` does not reach it
-            self.edo_archive = Population([ind.copy(deep=False) for ind in archive])
+            self.edo_archive = Population([owned_copy(ind) for ind in archive])
 
     def _horizon(self, next_batch: int | None = None) -> int:
         """Tp from ``n_iter`` or the current termination (`current_horizon`). The paper's
@@ -452,7 +453,7 @@ class MOEDO(Algorithm):
             idx = self._survivors(merged)
             archive = merged[idx]
             for j in np.flatnonzero(idx >= n_own):
-                archive[j] = archive[j].copy(deep=False)  # an offspring enters as a copy
+                archive[j] = owned_copy(archive[j])  # an offspring enters as a copy
             self.edo_archive = archive
 
     def _survivors(self, merged: Population) -> np.ndarray:

@@ -24,6 +24,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.optimum import filter_optimum
 
 from uavobs._checks import check_int, check_real
+from uavobs.algorithms._own import owned_copy
 from uavobs.algorithms._survival import NonDominatedFronts
 from uavobs.algorithms._termination import (
     check_algorithm_kwargs,
@@ -542,7 +543,7 @@ class MOPSO(Algorithm):
         self.pop.set("V", np.zeros((len(self.pop), self.problem.n_var)))
         # pbest and the repository own their members: a callback that sets new values on a
         # particle of ``pop`` moves the particle only (see the class docstring)
-        self.pbest = Population([ind.copy(deep=False) for ind in self.pop])
+        self.pbest = Population([owned_copy(ind) for ind in self.pop])
 
     def _infill(self) -> Population:
         rng = self.random_state
@@ -583,7 +584,7 @@ class MOPSO(Algorithm):
         replace = pbest_replace(F_new, CV_new, F_pb, CV_pb, self.random_state)
         pbest = self.pbest.copy()
         for i in np.flatnonzero(replace):
-            pbest[i] = infills[i].copy(deep=False)
+            pbest[i] = owned_copy(infills[i])
         self.pbest = pbest
 
     def _update_repository(self, candidates: Population) -> None:
@@ -614,7 +615,7 @@ class MOPSO(Algorithm):
             repository, idx, keep = repository[mask], idx[mask], keep[mask]
             labels = cube_labels(idx)
         for j in np.flatnonzero(keep >= n_own):
-            repository[j] = repository[j].copy(deep=False)  # a candidate enters as a copy
+            repository[j] = owned_copy(repository[j])  # a candidate enters as a copy
         self.repository = repository
         self.repository_labels = labels
         self._repository_feasible = feasible
