@@ -107,6 +107,7 @@ def _check_variance(name: str, v: Any, lo: float, hi: float, bias: bool) -> floa
 
     if not bias:
         return _check_real(name, v, lo, hi, rng=f"[{g(lo)}, {g(hi)}] m²")
+
     def inward(x: float, up: bool) -> str:  # six digits, rounded into the range
         if x == 0.0:
             return "0"
