@@ -592,22 +592,19 @@ def render_markdown(
             cells.append(cell)
         L.append(f"| {PROBLEMS[p].label} | " + " | ".join(cells) + " |")
     if baseline in algorithms:
-        tally = []
-        for a in algorithms:
-            if a == baseline:
-                tally.append("baseline")
-                continue
-            s = summary[summary["algorithm"] == a]["sign"]
-            tally.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
-        L.append("| **+/=/-** | " + " | ".join(tally) + " |")
-        tally_holm = []
-        for a in algorithms:
-            if a == baseline:
-                tally_holm.append("baseline")
-                continue
-            s = summary[summary["algorithm"] == a]["sign_holm"]
-            tally_holm.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
-        L.append("| **+/=/-, Holm per column** | " + " | ".join(tally_holm) + " |")
+
+        def tally(column: str) -> str:
+            cells = []
+            for a in algorithms:
+                if a == baseline:
+                    cells.append("baseline")
+                    continue
+                s = summary[summary["algorithm"] == a][column]
+                cells.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
+            return " | ".join(cells)
+
+        L.append("| **+/=/-** | " + tally("sign") + " |")
+        L.append("| **+/=/-, Holm per column** | " + tally("sign_holm") + " |")
     L.append("")
 
     L.append("## Median number of points scored (feasible, distinct, non-dominated)\n")
