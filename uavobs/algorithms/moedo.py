@@ -234,6 +234,17 @@ def _first_front(pop: Population) -> Population:
 # ---------------------------------------------------------------------------------------------
 
 
+def _clip_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds the moves clip to (as NCMOWOA's): a missing bound clips nothing on its
+    side; the default sampling needs both (a sampling array does not)."""
+    xl, xu = problem.bounds()
+    n = problem.n_var
+    return (
+        np.full(n, -np.inf) if xl is None else np.asarray(xl, dtype=float),
+        np.full(n, np.inf) if xu is None else np.asarray(xu, dtype=float),
+    )
+
+
 class MOEDO(Algorithm):
     """Multi-objective exponential distribution optimizer (Kalita et al. 2024) for pymoo.
 
@@ -315,19 +326,13 @@ class MOEDO(Algorithm):
     @property
     def xl(self) -> np.ndarray:
         """Lower clipping bounds, read from ``self.problem`` at each use (so a wrapper that
-        skips ``_setup``, e.g. pymoo's ``AdaptiveEpsilonConstraintHandling``, works). The
-        moves use the bounds only to clip (as NCMOWOA's): a missing bound clips nothing on
-        its side; the default sampling needs both (a sampling array does not)."""
-        xl = self.problem.bounds()[0]
-        n = self.problem.n_var
-        return np.full(n, -np.inf) if xl is None else np.asarray(xl, dtype=float)
+        skips ``_setup``, e.g. pymoo's ``AdaptiveEpsilonConstraintHandling``, works)."""
+        return _clip_bounds(self.problem)[0]
 
     @property
     def xu(self) -> np.ndarray:
         """Upper clipping bounds (see ``xl``)."""
-        xu = self.problem.bounds()[1]
-        n = self.problem.n_var
-        return np.full(n, np.inf) if xu is None else np.asarray(xu, dtype=float)
+        return _clip_bounds(self.problem)[1]
 
     def _initialize_infill(self) -> Population:
         pop = self.initialization.do(
@@ -390,7 +395,7 @@ class MOEDO(Algorithm):
         max_iter = self._horizon(len(winners))
         d = max(0.0, 1.0 - t / max_iter) if max_iter > 0 else 0.0
         r = draw_edo_random(self.random_state, len(winners))
-        xl, xu = self.xl, self.xu
+        xl, xu = _clip_bounds(self.problem)
         with np.errstate(over="ignore", invalid="ignore"):
             V = edo_step(
                 winners,
