@@ -9,7 +9,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_bool", "check_int", "check_real", "check_eliminate_duplicates"]
+__all__ = ["check_bool", "check_int", "check_real", "check_eliminate_duplicates", "is_integer"]
+
+
+def is_integer(value: Any) -> bool:
+    """A Python or numpy integer, not a bool (numpy's bool is no ``numbers.Integral``)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
 def check_int(name: str, value: Any, minimum: int, allow_none: bool = False) -> int | None:
@@ -21,7 +26,7 @@ def check_int(name: str, value: Any, minimum: int, allow_none: bool = False) -> 
     if value is None and allow_none:
         return None
     none = " or None" if allow_none else ""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         raise TypeError(f"{name}: must be an integer >= {minimum}{none}, got {value!r}")
     if value < minimum:
         raise ValueError(f"{name}: must be an integer >= {minimum}{none}, got {value!r}")

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_bool, check_real
+from uavobs._checks import check_bool, check_real, is_integer
 from uavobs.estimation import RHO2_MIN
 from uavobs.observability import J_CAP, SERIES_P_MAX, SERIES_TOL, series_radius
 from uavobs.planners import (
@@ -144,11 +144,6 @@ def _check_ipopt_options(options: dict[str, Any]) -> None:
 
 _PROBE_LOCK = threading.Lock()
 """Serialises `_check_ipopt_options`: its stdout redirection is process-wide."""
-
-
-def _is_int(value: Any) -> bool:
-    """A Python or numpy integer, not a bool (as `uavobs._checks.check_int`)."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
 
 
 def _is_number(value: Any) -> bool:
@@ -577,9 +572,9 @@ class GradientPlanner:
         w = np.asarray(weights, dtype=float)
         if w.shape != (2,) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"weights: expected two non-negative numbers, got {weights!r}")
-        if not (_is_int(n_epsilon) and 2 <= n_epsilon <= 10_000):
+        if not (is_integer(n_epsilon) and 2 <= n_epsilon <= 10_000):
             raise ValueError(f"n_epsilon: must be an integer in [2, 10000], got {n_epsilon!r}")
-        if not (_is_int(max_iter) and max_iter >= 1):
+        if not (is_integer(max_iter) and max_iter >= 1):
             raise ValueError(f"max_iter: must be an integer >= 1, got {max_iter!r}")
         try:
             tol = check_real("tol", tol, 0.0, low_open=True)
@@ -587,15 +582,15 @@ class GradientPlanner:
             raise ValueError(str(exc)) from None
         if not (_is_number(max_gap) and max_gap > 0):  # inf allowed: no bisection
             raise ValueError(f"max_gap: must be a number > 0 (inf: no bisection), got {max_gap!r}")
-        if not (_is_int(fallback_grid) and 2 <= fallback_grid <= 1001):
+        if not (is_integer(fallback_grid) and 2 <= fallback_grid <= 1001):
             raise ValueError(
                 f"fallback_grid: must be an integer in [2, 1001], got {fallback_grid!r}"
             )
         if normalization not in ("grid", "payoff"):
             raise ValueError(f"normalization: must be 'grid' or 'payoff', got {normalization!r}")
-        if not (_is_int(norm_grid) and 2 <= norm_grid <= 1001):
+        if not (is_integer(norm_grid) and 2 <= norm_grid <= 1001):
             raise ValueError(f"norm_grid: must be an integer in [2, 1001], got {norm_grid!r}")
-        if not (_is_int(n_refine) and n_refine >= 0):
+        if not (is_integer(n_refine) and n_refine >= 0):
             raise ValueError(f"n_refine: must be an integer >= 0, got {n_refine!r}")
         if ipopt_options is not None and not isinstance(ipopt_options, dict):
             raise ValueError(f"ipopt_options: must be a dict, got {ipopt_options!r}")

@@ -9,7 +9,6 @@ The simulation knows planners only through the ``Planner`` protocol.
 from __future__ import annotations
 
 import copy
-import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,7 +18,7 @@ import numpy as np
 from pymoo.core.population import Population
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_int
+from uavobs._checks import check_int, is_integer
 from uavobs.problems.step import MODEL_OBJECTIVE, StepProblem, resolve_objective
 from uavobs.scenario import Scenario
 
@@ -483,8 +482,7 @@ class GridPlanner:
 
     def __init__(self, objective: str = "mmd", n: int = 101, decision=None) -> None:
         objective = resolve_objective(objective)
-        integer = isinstance(n, numbers.Integral) and not isinstance(n, bool | np.bool_)
-        if not (integer and 2 <= n <= 4001):
+        if not (is_integer(n) and 2 <= n <= 4001):
             raise ValueError(f"n: grid points per axis must be an integer in [2, 4001], got {n!r}")
         self.objective = objective
         self.n = int(n)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import functools
 import inspect
-import numbers
 from collections.abc import Callable
 from typing import Any
 
@@ -17,7 +16,7 @@ import numpy as np
 from pymoo.algorithms.moo.mopso_cd import MOPSO_CD
 from pymoo.core.algorithm import Algorithm
 
-from uavobs._checks import check_int
+from uavobs._checks import check_int, is_integer
 
 __all__ = [
     "ALGORITHMS",
@@ -205,6 +204,6 @@ def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
 
 def default_termination(n_iter: int = DEFAULT_N_ITER) -> tuple[str, int]:
     """pymoo termination for Tp iterations after the initial population: ("n_gen", Tp + 1)."""
-    if isinstance(n_iter, bool) or not isinstance(n_iter, numbers.Integral) or n_iter < 1:
+    if not is_integer(n_iter) or n_iter < 1:
         raise ValueError(f"n_iter: must be an integer >= 1, got {n_iter!r}")
     return ("n_gen", int(n_iter) + 1)
