@@ -37,9 +37,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.indicators.gd import GD
 from pymoo.indicators.igd import IGD
+from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 from scipy.stats import mannwhitneyu
@@ -57,6 +59,7 @@ __all__ = [
     "make_problem",
     "reference_front_for",
     "final_points",
+    "equal_size_points",
     "run_one",
     "run_suite",
     "rank_sum_vs",
@@ -72,6 +75,8 @@ POP_SIZE = 100
 N_SEEDS = 11
 N_FRONT = 1000
 BASELINE = "nsga2"
+EQUAL_SIZE = 50
+"""Points scored by the equal-size IGD: NSGA-III's ``opt`` holds at most this many."""
 HV_REF_POINT = (1.1, 1.1)
 """Hypervolume reference point in reference-normalised objectives (ideal 0, nadir 1)."""
 ALPHA = 0.05
@@ -215,6 +220,29 @@ def final_points(res: Any) -> tuple[np.ndarray, int, int]:
     return reference_front(F[feas]), len(opt), n_feas
 
 
+def equal_size_points(P: np.ndarray, k: int = EQUAL_SIZE, seed: int = 0) -> np.ndarray:
+    """At most ``k`` of the non-dominated points ``P``, chosen by pymoo's pruning crowding.
+
+    ``P`` as `final_points` gives it (one non-dominated front of distinct points); a set of
+    ``k`` points or fewer is returned whole. A larger one is cut to ``k`` by pymoo's own
+    ``RankAndCrowding(crowding_func="pcd")`` survival, which removes the most crowded point
+    and recomputes the crowding distances until ``k`` remain, keeping both ends of the front
+    (ties in the last removal are broken by ``seed``). The rule looks at the points alone,
+    not at the reference front, so it scores no algorithm with knowledge it did not have.
+    """
+    P = np.atleast_2d(np.asarray(P, dtype=float))
+    if len(P) <= k:
+        return P
+    # the points are feasible already: an unconstrained stand-in problem skips pymoo's split
+    keep = RankAndCrowding(crowding_func="pcd").do(
+        Problem(n_var=1, n_obj=P.shape[1]),
+        Population.new(F=P),
+        n_survive=int(k),
+        random_state=np.random.default_rng(seed),
+    )
+    return np.asarray(keep.get("F"), dtype=float)
+
+
 def run_one(
     problem: str,
     algorithm: str,
@@ -232,6 +260,8 @@ def run_one(
     pymoo's (mean distance, raw objectives); ``igd_norm``/``gd_norm`` the same on
     reference-normalised objectives; ``igd_paper``/``gd_paper`` the paper's sqrt-sum form
     (normalised); ``hv`` the hypervolume of the normalised points w.r.t. ``HV_REF_POINT``.
+    ``igd_50`` is pymoo's IGD of at most `EQUAL_SIZE` of the points (`equal_size_points`),
+    so that results of different sizes are scored on equally many points;
     ``wall_s`` is the time of ``minimize`` alone, in seconds.
     """
     ref, n_pymoo = reference_front_for(problem)
@@ -255,9 +285,11 @@ def run_one(
         "n_feasible": n_feas,
         "feasible": n_feas > 0,
         "n_points": len(P),
+        "n_points_50": 0,
         "n_ref": len(ref),
         "n_ref_pymoo": n_pymoo,
         "igd": np.nan,
+        "igd_50": np.nan,
         "gd": np.nan,
         "igd_norm": np.nan,
         "gd_norm": np.nan,
@@ -277,6 +309,8 @@ def run_one(
             gd_paper=ind["gd_paper"],
             hv=ind["hv"],
         )
+        P50 = equal_size_points(P, EQUAL_SIZE, seed=int(seed))
+        row.update(igd_50=float(IGD(ref)(P50)), n_points_50=len(P50))
     return row
 
 
@@ -364,12 +398,15 @@ def _iqr(v: pd.Series) -> float:
 
 
 def summarize(df: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
-    """Per problem x algorithm: medians/IQRs over feasible runs, feasible count, rank test.
+    """Per problem x algorithm: medians/IQRs over feasible runs, feasible count, rank tests.
 
     Medians and IQRs are over the runs with a defined value (NaN if none; an IQR needs two):
     the feasible runs for IGD/GD, all runs for HV (0 without a feasible point); the rank test
     against ``baseline`` uses all runs, a run without a feasible result counting as worst.
-    When ``baseline`` is absent from ``df``, ``p_vs_baseline`` is NaN and the sign empty.
+    It is made on ``igd`` (``p_vs_baseline``, ``sign``) and on the equal-size ``igd_50``
+    (``p50_vs_baseline``, ``sign50``), each also Holm-corrected over the algorithm's column
+    (``p_holm``/``sign_holm``, ``p50_holm``/``sign50_holm``). When ``baseline`` is absent
+    from ``df``, the p values are NaN and the signs empty.
     """
     rows = []
     for (prob, algo), g in df.groupby(["problem", "algorithm"], sort=False):
@@ -380,32 +417,42 @@ def summarize(df: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
             "n_runs": len(g),
             "n_feasible_runs": int(g["feasible"].sum()),
         }
-        for col in ("igd", "igd_paper", "gd_paper", "hv"):
+        for col in ("igd", "igd_50", "igd_paper", "gd_paper", "hv"):
             row[f"{col}_median"] = float(g[col].median()) if g[col].notna().any() else np.nan
             row[f"{col}_iqr"] = _iqr(g[col])
         row["n_points_median"] = float(g["n_points"].median())
+        row["n_points_50_median"] = float(g["n_points_50"].median())
         row["wall_s_median"] = float(g["wall_s"].median())
         base = df[(df["problem"] == prob) & (df["algorithm"] == baseline)]
-        if len(base):
-            p, sign = rank_sum_vs(g["igd"].to_numpy(), base["igd"].to_numpy())
-        else:
-            p, sign = float("nan"), ""
-        row["p_vs_baseline"] = p
-        row["sign"] = sign
+        for col, p_col, s_col in (
+            ("igd", "p_vs_baseline", "sign"),
+            ("igd_50", "p50_vs_baseline", "sign50"),
+        ):
+            if len(base):
+                p, sign = rank_sum_vs(g[col].to_numpy(), base[col].to_numpy())
+            else:
+                p, sign = float("nan"), ""
+            row[p_col] = p
+            row[s_col] = sign
         rows.append(row)
     out = pd.DataFrame(rows)
-    # Holm's correction over each algorithm's column (its tests against the baseline, one
-    # per problem): the sign a family-wise 5 % level would give
-    out["p_holm"] = np.nan
-    out["sign_holm"] = ""
-    for _algo, g in out.groupby("algorithm", sort=False):
-        adj = holm({i: float(p) for i, p in zip(g.index, g["p_vs_baseline"], strict=True)})
-        for i, p in adj.items():
-            out.loc[i, "p_holm"] = p
-            if np.isfinite(p):
-                s = out.loc[i, "sign"]
-                out.loc[i, "sign_holm"] = s if p < ALPHA else "="
+    _holm_column(out, "p_vs_baseline", "sign", "p_holm", "sign_holm")
+    _holm_column(out, "p50_vs_baseline", "sign50", "p50_holm", "sign50_holm")
     return out
+
+
+def _holm_column(out: pd.DataFrame, p_col: str, s_col: str, ph_col: str, sh_col: str) -> None:
+    """Holm's correction over each algorithm's column (its tests against the baseline, one
+    per problem): the adjusted p in ``ph_col`` and the sign a family-wise 5 % level would
+    give in ``sh_col``."""
+    out[ph_col] = np.nan
+    out[sh_col] = ""
+    for _algo, g in out.groupby("algorithm", sort=False):
+        adj = holm({i: float(p) for i, p in zip(g.index, g[p_col], strict=True)})
+        for i, p in adj.items():
+            out.loc[i, ph_col] = p
+            if np.isfinite(p):
+                out.loc[i, sh_col] = out.loc[i, s_col] if p < ALPHA else "="
 
 
 def perfect_front_igd(n_points: Sequence[int] = (50, 100, 200)) -> dict[int, float]:
@@ -471,6 +518,47 @@ def _machine() -> str:
         f"numpy {np.__version__}, scipy {scipy.__version__}, pymoo {pymoo.__version__}, "
         f"pandas {pd.__version__}, joblib {joblib.__version__}"
     )
+
+
+def _matrix(
+    summary: pd.DataFrame,
+    problems: Sequence[str],
+    algorithms: Sequence[str],
+    baseline: str,
+    value: str,
+    sign: str,
+    sign_holm: str,
+) -> list[str]:
+    """Markdown rows of a problem x algorithm matrix of ``value`` with its signs against
+    ``baseline``, the feasible counts and the +/=/- tallies (uncorrected and Holm)."""
+    S = summary.set_index(["problem", "algorithm"])
+    L = ["| problem | " + " | ".join(algorithms) + " |", "|---|" + "---|" * len(algorithms)]
+    for p in problems:
+        cells = []
+        for a in algorithms:
+            r = S.loc[(p, a)]
+            cell = _fmt(r[value], 3)
+            if a != baseline and r[sign]:
+                cell += f" {r[sign]}"
+            if r["n_feasible_runs"] < r["n_runs"]:
+                cell += f" ({int(r['n_feasible_runs'])}/{int(r['n_runs'])})"
+            cells.append(cell)
+        L.append(f"| {PROBLEMS[p].label} | " + " | ".join(cells) + " |")
+    if baseline in algorithms:
+
+        def tally(column: str) -> str:
+            cells = []
+            for a in algorithms:
+                if a == baseline:
+                    cells.append("baseline")
+                    continue
+                s = summary[summary["algorithm"] == a][column]
+                cells.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
+            return " | ".join(cells)
+
+        L.append("| **+/=/-** | " + tally(sign) + " |")
+        L.append("| **+/=/-, Holm per column** | " + tally(sign_holm) + " |")
+    return L
 
 
 def render_markdown(
@@ -540,7 +628,8 @@ def render_markdown(
         "sizes (median points scored per cell below): NSGA-III's `opt` keeps at most one "
         "point per reference direction (50), pymoo's MOPSO-CD its archive (up to 200), the "
         "others up to their population of 100, so part of a difference between those cells "
-        "is the number of points."
+        f"is the number of points. The matrix on at most {EQUAL_SIZE} points below takes "
+        "that part out."
     )
     L.append(
         "- A cell marked (k/n) is the median of its k feasible runs only: it can look better "
@@ -578,33 +667,7 @@ def render_markdown(
     L.append("")
 
     L.append(f"## Median pymoo IGD (sign vs {baseline}; feasible runs if not all)\n")
-    L.append("| problem | " + " | ".join(algorithms) + " |")
-    L.append("|---|" + "---|" * len(algorithms))
-    for p in problems:
-        cells = []
-        for a in algorithms:
-            r = S.loc[(p, a)]
-            cell = _fmt(r["igd_median"], 3)
-            if a != baseline and r["sign"]:
-                cell += f" {r['sign']}"
-            if r["n_feasible_runs"] < r["n_runs"]:
-                cell += f" ({int(r['n_feasible_runs'])}/{int(r['n_runs'])})"
-            cells.append(cell)
-        L.append(f"| {PROBLEMS[p].label} | " + " | ".join(cells) + " |")
-    if baseline in algorithms:
-
-        def tally(column: str) -> str:
-            cells = []
-            for a in algorithms:
-                if a == baseline:
-                    cells.append("baseline")
-                    continue
-                s = summary[summary["algorithm"] == a][column]
-                cells.append(f"{(s == '+').sum()}/{(s == '=').sum()}/{(s == '-').sum()}")
-            return " | ".join(cells)
-
-        L.append("| **+/=/-** | " + tally("sign") + " |")
-        L.append("| **+/=/-, Holm per column** | " + tally("sign_holm") + " |")
+    L.extend(_matrix(summary, problems, algorithms, baseline, "igd_median", "sign", "sign_holm"))
     L.append("")
 
     L.append("## Median number of points scored (feasible, distinct, non-dominated)\n")
@@ -615,14 +678,35 @@ def render_markdown(
         L.append(f"| {PROBLEMS[p].label} | " + " | ".join(cells) + " |")
     L.append("")
 
+    L.append(
+        f"## Median pymoo IGD on at most {EQUAL_SIZE} points (sign vs {baseline}; feasible "
+        "runs if not all)\n"
+    )
+    L.append(
+        f"The same runs, each result cut to at most {EQUAL_SIZE} points before scoring "
+        '(`equal_size_points`: pymoo\'s `RankAndCrowding(crowding_func="pcd")`, which drops '
+        "the most crowded point and recomputes until "
+        f"{EQUAL_SIZE} remain; smaller results are scored whole), so that the number of "
+        "points no longer favours the algorithms that return more. The cut uses the points "
+        "alone, not the reference front. ZDT1's exact front at "
+        f"{EQUAL_SIZE} evenly spaced points scores "
+        f"{perfect_front_igd((EQUAL_SIZE,))[EQUAL_SIZE]:.3g} against its reference. Signs: "
+        "the rank test on these values.\n"
+    )
+    L.extend(
+        _matrix(summary, problems, algorithms, baseline, "igd_50_median", "sign50", "sign50_holm")
+    )
+    L.append("")
+
     L.append("## Full table\n")
     L.append(
         "| problem | algorithm | feasible | IGD median | IGD IQR | IGD_paper median | "
         "IGD_paper IQR | GD_paper median | GD_paper IQR | HV median | HV IQR | p vs "
         + baseline
-        + " | sign | p Holm | sign Holm | points (median) | wall s (median) |"
+        + f" | sign | p Holm | sign Holm | points (median) | IGD, {EQUAL_SIZE} points, median "
+        f"| sign, {EQUAL_SIZE} points | sign Holm, {EQUAL_SIZE} points | wall s (median) |"
     )
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("|---|" + "---|" * 19)
     for p in problems:
         for a in algorithms:
             r = S.loc[(p, a)]
@@ -636,7 +720,9 @@ def render_markdown(
                 f"{'' if a == baseline else r['sign']} | "
                 f"{'—' if a == baseline else _fmt_p(r['p_holm'])} | "
                 f"{'' if a == baseline else r['sign_holm']} | "
-                f"{r['n_points_median']:.0f} | {r['wall_s_median']:.2f} |"
+                f"{r['n_points_median']:.0f} | {_fmt(r['igd_50_median'])} | "
+                f"{'' if a == baseline else r['sign50']} | "
+                f"{'' if a == baseline else r['sign50_holm']} | {r['wall_s_median']:.2f} |"
             )
     L.append("")
     wall = df.groupby("algorithm", sort=False)["wall_s"].sum()

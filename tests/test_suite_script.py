@@ -143,6 +143,49 @@ def test_final_points_keeps_feasible_non_dominated(suite):
     assert suite.final_points(SimpleNamespace(opt=None))[1:] == (0, 0)
 
 
+def test_equal_size_points_cut_large_fronts_by_pruning_crowding(suite):
+    # ZDT1's exact front at 200 evenly spaced points: the cut keeps 50 of them, both ends
+    # included, spread evenly enough to score within 2 % of 50 evenly spaced points
+    f1 = np.linspace(0.0, 1.0, 200)
+    P = np.column_stack([f1, 1.0 - np.sqrt(f1)])
+    Q = suite.equal_size_points(P, 50, seed=1)
+    assert Q.shape == (50, 2)
+    rows = {tuple(r) for r in P}
+    assert all(tuple(q) in rows for q in Q)  # a subset, no new points
+    assert {0.0, 1.0} <= set(Q[:, 0])
+    ref, _ = suite.reference_front_for("zdt1")
+    from pymoo.indicators.igd import IGD
+
+    floor = suite.perfect_front_igd((50,))[50]
+    assert IGD(ref)(Q) == pytest.approx(floor, rel=0.02)
+    # scored whole it is 4x better: the cardinality effect the cut removes
+    assert IGD(ref)(P) < 0.3 * floor
+    # a crowded cluster loses its points first: 150 points near f1 = 0.5 and 50 spread ones
+    rng = np.random.default_rng(0)
+    f1 = np.concatenate([0.5 + 1e-4 * rng.random(150), np.linspace(0.0, 1.0, 50)])
+    P = np.column_stack([f1, 1.0 - np.sqrt(f1)])
+    Q = suite.equal_size_points(P, 50, seed=1)
+    assert np.sum(np.abs(Q[:, 0] - 0.5) < 2e-4) <= 3
+    # at or below the size: returned whole, in order
+    np.testing.assert_array_equal(suite.equal_size_points(P[:50], 50), P[:50])
+    np.testing.assert_array_equal(suite.equal_size_points(P[:7], 50), P[:7])
+
+
+def test_equal_size_igd_in_rows_summary_and_markdown(suite, tiny_run):
+    _, df, md = tiny_run
+    assert (df["n_points_50"] == np.minimum(df["n_points"], 50)).all()
+    assert np.isfinite(df["igd_50"]).all()
+    # scoring fewer of the same points can only move IGD up (or leave it)
+    assert (df["igd_50"] >= df["igd"] - 1e-15).all()
+    assert (df.loc[df["n_points"] > 50, "igd_50"] > df.loc[df["n_points"] > 50, "igd"]).all()
+    summary = suite.summarize(df)
+    for col in ("igd_50_median", "p50_vs_baseline", "sign50", "p50_holm", "sign50_holm"):
+        assert col in summary.columns
+    assert (summary.loc[summary["algorithm"] == "ncmowoa", "sign50"] == "=").all()
+    assert "## Median pymoo IGD on at most 50 points" in md
+    assert md.count("| **+/=/-** |") == 2
+
+
 def test_write_atomic_replaces_without_leftovers(suite, tmp_path):
     target = tmp_path / "x.md"
     suite.write_atomic(target, "one")
