@@ -29,7 +29,8 @@ from collections import Counter
 import numpy as np
 
 from uavobs import Scenario
-from uavobs.gradient import GradientPlanner, front_quality, local_optima_rate, states_from_run
+from uavobs.gradient import GradientPlanner
+from uavobs.gradient_checks import front_quality, local_optima_rate, states_from_run
 from uavobs.planners import ParetoPlanner
 from uavobs.simulation import simulate
 

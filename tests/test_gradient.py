@@ -10,14 +10,8 @@ import numpy as np
 import pytest
 
 from uavobs import Scenario
-from uavobs.gradient import (
-    GradientPlanner,
-    StepModel,
-    epsilon_front,
-    front_quality,
-    local_optima_rate,
-    states_from_run,
-)
+from uavobs.gradient import GradientPlanner, StepModel, epsilon_front
+from uavobs.gradient_checks import front_quality, local_optima_rate, states_from_run
 from uavobs.observability import kappa_threshold
 from uavobs.planners import GridPlanner, Planner, control_grid
 from uavobs.problems.step import StepProblem

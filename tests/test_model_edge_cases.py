@@ -253,3 +253,51 @@ def test_a_nearly_singular_or_overflowing_bound_is_bound_undefined(R, match):
     run = simulate(sc, GridPlanner("separation", n=5), seed=17, steps=3)
     with pytest.raises(BoundUndefined, match=match):
         pcrlb(run, R=R)
+
+
+def test_bad_public_inputs_raise_errors_that_name_the_field():
+    """DESIGN: a ValueError/TypeError naming the field and its range, not numpy's text."""
+    from uavobs.estimation import BiasEKF
+    from uavobs.experiments import cells_for
+    from uavobs.observability import observability_map
+    from uavobs.planners import control_grid
+
+    sc = Scenario.paper()
+    rng = np.random.default_rng(0)
+    samples = CompoundEyeSamples.draw(rng, 8)
+    X = np.array([[30.0, 0.0], [40.0, 0.1]])
+    args = (sc, np.zeros(2), 0.0, np.array([300.0, 300.0]))
+    for cap in (math.nan, -1.0, 0.0):  # NaN made f2 NaN; a negative cap switched it off
+        with pytest.raises(ValueError, match=r"separation_cap: must be a finite number > 0"):
+            StepProblem(*args, objective="separation", separation_cap=cap)
+    F = StepProblem(*args, objective="separation", separation_cap=1e12).evaluate(
+        X, return_values_of=["F"]
+    )
+    f2 = F[:, 1]
+    assert np.all(np.isfinite(f2))
+    with pytest.raises(TypeError, match=r"rng: must be a numpy.random.Generator"):
+        CompoundEyeSamples.draw(0, 5)
+    with pytest.raises(TypeError, match=r"scenarios: must be a mapping of names to Scenarios"):
+        cells_for([sc], {"g": {"planner": "grid"}}, [0])
+    with pytest.raises(TypeError, match=r"planners: must be a mapping"):
+        cells_for({"paper": sc}, ["grid"], [0])
+    kw = dict(samples=samples, process_std=3.0, bearing_std=0.01)
+    with pytest.raises(ValueError, match=r"origin: must be a finite \(x, y\) position \[m\]"):
+        MMDObservability(np.zeros(3), np.ones(2), **kw)
+    with pytest.raises(TypeError, match=r"target: must be a finite \(x, y\) position"):
+        MMDObservability(np.zeros(2), ["a", "b"], **kw)
+    with pytest.raises(TypeError, match=r"BiasEKF: x must be 3 numbers"):
+        BiasEKF(x="abc", P=np.eye(3), R=1e-4)
+    with pytest.raises(TypeError, match=r"BiasEKF: R must be a positive variance \[rad²\]"):
+        BiasEKF(x=np.zeros(3), P=np.eye(3), R="a")
+    with pytest.raises(TypeError, match=r"BiasEKF: Qx must be a 3x3 matrix of numbers"):
+        BiasEKF(x=np.zeros(3), P=np.eye(3), R=1e-4, Qx="q")
+    assert BiasEKF(x=np.zeros(3), P=np.eye(3), R=np.float64(1e-4)).R == 1e-4
+    with pytest.raises(TypeError, match=r"resolution: must be a finite number > 0"):
+        observability_map(resolution="1")
+    with pytest.raises(ValueError, match=r"extent: must be \(x0, x1, y0, y1\)"):
+        observability_map(extent=(0.0, math.nan, 0.0, 1.0))
+    for n in (1, 2.5, 4002, True):
+        with pytest.raises(ValueError, match=r"n: grid points per axis must be an integer in"):
+            control_grid(sc, n)
+    assert control_grid(sc, 2).shape == (4, 2)

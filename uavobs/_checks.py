@@ -9,7 +9,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_bool", "check_int", "check_real", "check_eliminate_duplicates", "is_integer"]
+__all__ = [
+    "check_array",
+    "check_bool",
+    "check_generator",
+    "check_int",
+    "check_real",
+    "is_integer",
+]
 
 
 def is_integer(value: Any) -> bool:
@@ -55,42 +62,35 @@ def check_real(
     return v
 
 
+def check_array(name: str, value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """Return ``value`` as a finite float array of ``shape``, else raise naming ``name``.
+
+    ``what`` says what is expected, e.g. "a finite (x, y) position [m]". Values that are no
+    numbers (strings, objects) raise TypeError; a wrong shape or a non-finite value
+    ValueError; numpy's own messages would name no field.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: must be {what}, got {value!r}") from None
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be {what}, got {value!r}")
+    return arr
+
+
+def check_generator(name: str, value: Any) -> np.random.Generator:
+    """Return ``value`` if it is a ``numpy.random.Generator``, else raise TypeError."""
+    if not isinstance(value, np.random.Generator):
+        raise TypeError(
+            f"{name}: must be a numpy.random.Generator (numpy.random.default_rng(seed)), "
+            f"got {type(value).__name__}"
+        )
+    return value
+
+
 def check_bool(name: str, value: Any) -> bool:
     """Return ``value`` as a bool; only True/False (Python or numpy) pass, so a string such
     as "false" or an object is refused rather than read by its truth value."""
     if not isinstance(value, bool | np.bool_):
         raise TypeError(f"{name}: must be True or False, got {value!r}")
     return bool(value)
-
-
-def check_eliminate_duplicates(value: Any) -> bool:
-    """``eliminate_duplicates`` of our algorithms, which drop exact copies of a decision vector:
-    True/False, or pymoo's objects that mean the same, ``NoDuplicateElimination()`` (False)
-    and ``DefaultDuplicateElimination()`` at its default epsilon 1e-16 (True). A tolerance
-    or a custom comparison is refused, not rounded to one of the two."""
-    from pymoo.core.duplicate import (
-        DefaultDuplicateElimination,
-        NoDuplicateElimination,
-        default_attr,
-    )
-
-    if type(value) is NoDuplicateElimination:
-        return False
-    if (
-        type(value) is DefaultDuplicateElimination
-        and value.epsilon == 1e-16
-        and value.func is default_attr
-    ):
-        return True
-    try:
-        return check_bool("eliminate_duplicates", value)
-    except TypeError:
-        got = repr(value)
-        if hasattr(value, "func"):  # a DuplicateElimination: its class and tolerance, no address
-            eps = getattr(value, "epsilon", None)
-            got = f"{type(value).__name__}({'' if eps is None else f'epsilon={eps!r}'})"
-        raise TypeError(
-            "eliminate_duplicates: must be True or False (or pymoo's NoDuplicateElimination() "
-            "or DefaultDuplicateElimination() at its default epsilon); this algorithm drops "
-            f"exact copies only, got {got}"
-        ) from None

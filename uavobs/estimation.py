@@ -6,6 +6,7 @@ unscented variant (`BiasUKF`) with the same interface.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -170,7 +171,13 @@ class BiasEKF:
 
     def __post_init__(self) -> None:
         name = type(self).__name__
-        x, P = np.array(self.x, dtype=float), np.array(self.P, dtype=float)
+        try:
+            x, P = np.array(self.x, dtype=float), np.array(self.P, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{name}: x must be 3 numbers [x_T1 m, x_T2 m, b rad] and P a 3x3 covariance "
+                f"of numbers, got x={self.x!r}, P={self.P!r}"
+            ) from None
         if x.size != 3:
             raise ValueError(
                 f"{name}: x must be the 3 numbers [x_T1 m, x_T2 m, b rad], got shape {x.shape}"
@@ -182,9 +189,16 @@ class BiasEKF:
             raise ValueError(f"{name}: x and P must be finite")
         if not is_spd(self.P):
             raise ValueError(f"{name}: P must be symmetric positive definite (3x3)")
+        if isinstance(self.R, bool) or not isinstance(self.R, numbers.Real):
+            raise TypeError(f"{name}: R must be a positive variance [rad²], got {self.R!r}")
         if not (np.isfinite(self.R) and self.R > 0):
-            raise ValueError(f"{name}: R must be a positive variance, got {self.R}")
-        self.Qx = np.zeros((3, 3)) if self.Qx is None else np.array(self.Qx, dtype=float)
+            raise ValueError(f"{name}: R must be a positive variance [rad²], got {self.R}")
+        try:
+            self.Qx = np.zeros((3, 3)) if self.Qx is None else np.array(self.Qx, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"{name}: Qx must be a 3x3 matrix of numbers, got {self.Qx!r}"
+            ) from None
         if self.Qx.shape != (3, 3) or not np.all(np.isfinite(self.Qx)):
             raise ValueError(f"{name}: Qx must be a finite 3x3 matrix, got shape {self.Qx.shape}")
         if not is_spd(self.Qx, semi=True):

@@ -203,6 +203,16 @@ def cells_for(
     in characters a file name cannot hold ("a/b" and "a-b") would."""
     from uavobs.simulation import check_run_options
 
+    if not isinstance(scenarios, Mapping):
+        raise TypeError(
+            "scenarios: must be a mapping of names to Scenarios, e.g. "
+            f"{{'paper': Scenario.paper()}}, got {type(scenarios).__name__}"
+        )
+    if not isinstance(planners, Mapping):
+        raise TypeError(
+            "planners: must be a mapping of names to planner specs (dicts), got "
+            f"{type(planners).__name__}"
+        )
     for what, names in (("scenario", scenarios), ("planner", planners)):
         for name in names:
             if KEY_SEPARATOR in str(name):

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavobs._checks import check_int, check_real
+from uavobs._checks import check_array, check_generator, check_int, check_real
+from uavobs.scenario import MIN_KERNEL_WIDTH
 from uavobs.sensing import bearing, wrap
 
 __all__ = [
@@ -39,10 +40,6 @@ __all__ = [
     "observability_map",
 ]
 
-#: smallest kernel width beta [rad] taken: far below it beta² underflows (the kernel's
-#: -1/(2 beta²) overflows near 1e-154), and already at 1e-6 rad every cross-kernel value of
-#: distinct bearings is 0, so J-hat carries no information
-MIN_KERNEL_WIDTH = 1e-12
 J_CAP = 1e6
 """Cap on J-hat where MMD_b is (numerically) zero: large and finite, never inf or NaN."""
 
@@ -197,6 +194,7 @@ class CompoundEyeSamples:
         """Draw the standard-normal numbers for m samples per point from ``rng``."""
         if not (isinstance(m, int | np.integer) and m >= 2):
             raise ValueError(f"m: must be an integer >= 2, got {m!r}")
+        check_generator("rng", rng)
         return cls(
             position_noise=rng.standard_normal((m, 2)),
             position_noise_next=rng.standard_normal((m, 2)),
@@ -335,11 +333,8 @@ class MMDObservability:
         check_real("tol", tol, 0.0, low_open=True)
         check_int("p_max", p_max, 1)
         check_real("cap", cap, 0.0, low_open=True)
-        self.origin = np.asarray(origin, dtype=float).reshape(2)
-        self.target = np.asarray(target, dtype=float).reshape(2)
-        for name in ("origin", "target"):
-            if not np.all(np.isfinite(getattr(self, name))):
-                raise ValueError(f"{name}: must be a finite (x, y) position [m]")
+        self.origin = check_array("origin", origin, (2,), "a finite (x, y) position [m]")
+        self.target = check_array("target", target, (2,), "a finite (x, y) position [m]")
         self.samples = samples
         self.process_std = np.broadcast_to(np.asarray(process_std, dtype=float), (2,)).copy()
         self.bearing_std = float(bearing_std)
@@ -567,9 +562,8 @@ def observability_map(
     (drawn from ``rng``, default seed 0) is shared by every cell, so the map is smooth in q.
     ``progress(done, total)`` is called after each chunk of cells.
     """
-    x0, x1, y0, y1 = (float(e) for e in extent)
-    if not resolution > 0:
-        raise ValueError(f"resolution: must be > 0 m, got {resolution!r}")
+    x0, x1, y0, y1 = check_array("extent", extent, (4,), "(x0, x1, y0, y1) in m, finite")
+    resolution = check_real("resolution", resolution, 0.0, low_open=True)
     if not (x1 > x0 and y1 > y0):
         raise ValueError(f"extent: need x0 < x1 and y0 < y1, got {extent!r}")
     rng = np.random.default_rng(0) if rng is None else rng

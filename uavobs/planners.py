@@ -469,8 +469,24 @@ class ParetoPlanner:
         return plan
 
 
+GRID_N_RANGE = (2, 4001)
+"""Allowed grid points per axis of `control_grid` and `GridPlanner` (4001² = 16M controls)."""
+
+
+def check_grid_n(n: Any, name: str = "n") -> int:
+    """``n`` of `control_grid` as an int in `GRID_N_RANGE`, else a ValueError naming ``name``."""
+    lo, hi = GRID_N_RANGE
+    if not (is_integer(n) and lo <= n <= hi):
+        raise ValueError(
+            f"{name}: grid points per axis must be an integer in [{lo}, {hi}], got {n!r}"
+        )
+    return int(n)
+
+
 def control_grid(scenario: Scenario, n: int = 101) -> np.ndarray:
-    """An n x n grid over (speed, turn rate) within the scenario's bounds, shape (n², 2)."""
+    """An n x n grid over (speed, turn rate) within the scenario's bounds, shape (n², 2);
+    n in [2, 4001], so that both bounds are grid points."""
+    n = check_grid_n(n)
     V, W = np.meshgrid(
         np.linspace(*scenario.speed_bounds, n), np.linspace(*scenario.turn_rate_bounds, n)
     )
@@ -482,10 +498,8 @@ class GridPlanner:
 
     def __init__(self, objective: str = "mmd", n: int = 101, decision=None) -> None:
         objective = resolve_objective(objective)
-        if not (is_integer(n) and 2 <= n <= 4001):
-            raise ValueError(f"n: grid points per axis must be an integer in [2, 4001], got {n!r}")
+        self.n = check_grid_n(n)
         self.objective = objective
-        self.n = int(n)
         self.decision = _decision(decision)
 
     def describe(self) -> dict[str, Any]:

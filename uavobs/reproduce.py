@@ -299,7 +299,7 @@ def gradient_section(
     by: dict, scenario: Scenario, quick: bool, claims: list[str], say: Callable[[str], None]
 ) -> list[str]:
     """Issue 5: MOO1/MOO2/MOO3 x {NCMOWOA, IPOPT}, the local-optima test and RMSE/PCRLB."""
-    from uavobs.gradient import local_optima_rate
+    from uavobs.gradient_checks import local_optima_rate
     from uavobs.pcrlb import rmse_ratio
 
     keys = ("itae_localization", "itae_bias", "itae_observability")

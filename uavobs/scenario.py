@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 
 from uavobs._io import atomic_write_text
-from uavobs.observability import MIN_KERNEL_WIDTH
 
 __all__ = ["Scenario", "ANGLE_FIELDS", "MAX_STEPS"]
 
@@ -26,6 +25,11 @@ MAX_SCENARIO_BYTES = 1_000_000
 
 MAX_STEPS = 1_000_000
 """Largest number of closed-loop steps round(duration / dt) a scenario may ask for."""
+
+#: smallest kernel width beta [rad] taken: far below it beta² underflows (the kernel's
+#: -1/(2 beta²) overflows near 1e-154), and already at 1e-6 rad every cross-kernel value of
+#: distinct bearings is 0, so J-hat carries no information
+MIN_KERNEL_WIDTH = 1e-12
 
 # Field -> which components are angles in TOML (degrees there, radians inside).
 # "all" means every component; an int tuple lists the angular components; for

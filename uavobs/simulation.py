@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 
 from uavobs._io import atomic_write_files
+from uavobs._itae import itae
 from uavobs.dynamics import step as move
 from uavobs.estimation import BiasEKF, BiasUKF, FilterDivergence, nees
-from uavobs.metrics import itae
 from uavobs.planners import Planner, StepState
 from uavobs.scenario import Scenario
 from uavobs.sensing import measure_bearing, wrap

@@ -84,7 +84,8 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.util.display.multi import MultiObjectiveOutput
 
-from uavobs._checks import check_eliminate_duplicates, check_int
+from uavobs._checks import check_int
+from uavobs.algorithms._duplicates import check_eliminate_duplicates
 from uavobs.algorithms._own import owned_copy
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts
 from uavobs.algorithms._termination import (

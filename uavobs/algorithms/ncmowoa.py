@@ -46,7 +46,8 @@ from pymoo.util.display.output import Output
 from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_bool, check_eliminate_duplicates, check_int, check_real
+from uavobs._checks import check_bool, check_int, check_real
+from uavobs.algorithms._duplicates import check_eliminate_duplicates
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts, randomized_argsort
 from uavobs.algorithms._termination import (
     check_algorithm_kwargs,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pymoo.core.problem import Problem
 
-from uavobs._checks import check_int
+from uavobs._checks import check_int, check_real
 from uavobs.barrier import barrier_constraint
 from uavobs.dynamics import nominal_position
 from uavobs.estimation import is_spd, measurement_jacobian
@@ -158,7 +158,8 @@ class StepProblem(Problem):
         self.bias_estimate = float(bias_estimate)
         self.covariance = covariance
         self.objective = objective
-        self.separation_cap = float(separation_cap)
+        # a NaN cap would make f2 NaN everywhere, a negative one switch the cap off
+        self.separation_cap = check_real("separation_cap", separation_cap, 0.0, low_open=True)
         self.bearing_now = float(bearing(position, target_estimate))
         if samples is None and not isinstance(seed, np.random.SeedSequence | np.random.Generator):
             check_int("seed", seed, 0, allow_none=True)  # numpy's own errors name no field
