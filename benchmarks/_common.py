@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import datetime as _dt
+import io
 import os
 import platform
 import shlex
@@ -13,6 +16,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from uavobs._io import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -67,11 +72,56 @@ def exp_cost(n: int = 1 << 22, repeats: int = 7) -> float:
 
 
 def write_result(name: str, lines: Sequence[str], command: str | None = None) -> Path:
-    """Write ``benchmarks/results/<name>`` with the machine description, then ``lines``."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    """Write ``benchmarks/results/<name>`` with the machine description, then ``lines``
+    (through a temporary file and a rename: never half written)."""
     path = RESULTS / name
     head = ["# " + ln for ln in machine_lines(command)]
-    tmp = path.with_name(path.name + ".tmp")  # written whole, then renamed: never half written
-    tmp.write_text("\n".join([*head, *lines]) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    atomic_write_text(path, "\n".join([*head, *lines]) + "\n")
     return path
+
+
+class _Tee(io.TextIOBase):
+    """A text stream that writes to ``stream`` and keeps a copy."""
+
+    def __init__(self, stream: io.TextIOBase) -> None:
+        self.stream, self.copy = stream, io.StringIO()
+
+    def write(self, s: str) -> int:
+        self.copy.write(s)
+        return self.stream.write(s)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def run_recorded(main: Callable[[], object]) -> object:
+    """Run a print-only benchmark script's ``main()`` with an ``--out PATH`` option of its own.
+
+    Everything else on the command line is left to the script's parser. Without ``--out`` the
+    script only prints; with it, what it prints is also written to PATH, headed by the line
+    ``$ python benchmarks/<script> <args>``, through a temporary file and a rename once
+    ``main`` has returned: a run that fails or is killed writes nothing, where a shell
+    redirection would leave half a file.
+    """
+    ap = argparse.ArgumentParser(add_help=False)
+    ap.add_argument("--out", default=None)
+    known, rest = ap.parse_known_args(sys.argv[1:])
+    script = Path(sys.argv[0]).resolve()
+    try:
+        shown = script.relative_to(ROOT).as_posix()
+    except ValueError:
+        shown = str(script)
+    sys.argv = [sys.argv[0], *rest]
+    if {"-h", "--help"} & set(rest):
+        print(
+            f"{shown} also takes --out PATH: write what it prints to PATH as well, atomically, "
+            "when the run completes\n"
+        )
+    if known.out is None:
+        return main()
+    tee = _Tee(sys.stdout)
+    with contextlib.redirect_stdout(tee):
+        result = main()
+    head = "$ " + shlex.join(["python", shown, *rest]) + "\n"
+    atomic_write_text(known.out, head + tee.copy.getvalue())
+    return result

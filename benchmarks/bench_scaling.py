@@ -24,6 +24,7 @@ algorithm's cost, which does not depend on m at all. Writes the table and ``resu
 from __future__ import annotations
 
 import argparse
+import io
 import statistics
 import sys
 import time
@@ -37,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import RESULTS, write_result  # noqa: E402
 
 from uavobs import Scenario  # noqa: E402
+from uavobs._io import atomic_write_bytes  # noqa: E402
 from uavobs.planners import ParetoPlanner  # noqa: E402
 from uavobs.simulation import simulate  # noqa: E402
 
@@ -207,10 +209,11 @@ def _plot(rows_m, rows_n) -> Path:
     b.legend(fontsize=8)
     b.grid(True, alpha=0.3)
     fig.tight_layout()
-    RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "scaling.png"
-    fig.savefig(path, dpi=110)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())  # never a half-written figure
     return path
 
 

@@ -19,6 +19,7 @@ host dispatches X86_V3 over the X86_V2 baseline).
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -78,6 +79,7 @@ def _run(env_extra: dict[str, str]) -> dict[str, str]:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     levels = _dispatched()
     if not levels:
         print("numpy dispatches nothing above its baseline on this host: nothing to compare")
@@ -91,4 +93,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _common import run_recorded
+
+    run_recorded(main)

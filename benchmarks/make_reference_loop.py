@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from uavobs import Scenario  # noqa: E402
+from uavobs._io import atomic_write_bytes  # noqa: E402
 from uavobs.planners import ParetoPlanner  # noqa: E402
 from uavobs.simulation import simulate  # noqa: E402
 
@@ -52,8 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_bytes(buf.getvalue())
+    atomic_write_bytes(args.out, buf.getvalue())  # the tests read it: never half written
     print(f"wrote {args.out} ({len(buf.getvalue())} bytes): controls {run.controls.tolist()}")
     return 0
 

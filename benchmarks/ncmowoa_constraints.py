@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
@@ -37,6 +38,7 @@ class HalfPlane(Problem):
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     print("1. min (x1, x2) s.t. x1 + x2 >= 1.5, pop 20, seeds 0..19: runs with no result")
     makers = {
         "ncmowoa (default)": lambda: NCMOWOA(pop_size=20),
@@ -75,4 +77,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _common import run_recorded
+
+    run_recorded(main)

@@ -33,6 +33,8 @@ import bench_scaling  # noqa: E402
 import bench_sweep  # noqa: E402
 from _common import RESULTS, machine_lines, write_result  # noqa: E402
 
+from uavobs._io import atomic_write_text  # noqa: E402
+
 BENCHES = ("objective", "overhead", "loop", "sweep", "scaling")
 
 
@@ -123,8 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     md.append(summary)
     print(f"\n{summary} (total {total:.0f} s)")
     if not a.quick:
-        RESULTS.mkdir(parents=True, exist_ok=True)
-        (RESULTS / "bench.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+        atomic_write_text(RESULTS / "bench.md", "\n".join(md) + "\n")
         print(f"wrote {RESULTS / 'bench.md'}")
     return 1 if failed else 0
 

@@ -28,7 +28,6 @@ import platform
 import re
 import shlex
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,6 +45,7 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 from scipy.stats import mannwhitneyu
 
+from uavobs._io import atomic_write_files, atomic_write_text
 from uavobs.algorithms.registry import ALGORITHMS, get_algorithm
 from uavobs.metrics import pymoo_indicators, reference_front
 from uavobs.reproduce import holm
@@ -472,21 +472,8 @@ def perfect_front_igd(n_points: Sequence[int] = (50, 100, 200)) -> dict[int, flo
 
 
 def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
+    atomic_write_text(path, text)
 
 
 def _fmt(v: float, digits: int = 4) -> str:
@@ -843,8 +830,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "csv_name": f"{stem}.csv",
     }
     md = render_markdown(df, summary, meta)
-    write_atomic(args.out / f"{stem}.csv", df.to_csv(index=False))
-    write_atomic(args.out / f"{stem}.md", md)
+    # one set: a crash cannot leave a new table beside the old runs, or the reverse
+    atomic_write_files(
+        {args.out / f"{stem}.csv": df.to_csv(index=False), args.out / f"{stem}.md": md}
+    )
     print(md)
     print(f"wrote {args.out / (stem + '.md')} and {args.out / (stem + '.csv')}")
     print(f"elapsed {elapsed:.1f} s for {len(df)} runs with {args.jobs} job(s)")

@@ -9,6 +9,7 @@ error [m]. README's known gaps quote it.
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from uavobs.planners import GridPlanner
@@ -17,6 +18,7 @@ from uavobs.simulation import simulate
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     base = Scenario.paper()
     for sigma in (100.0, 1000.0, 10000.0):
         var = sigma**2
@@ -36,4 +38,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _common import run_recorded
+
+    run_recorded(main)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -332,3 +333,42 @@ def test_translation_script_moves_only_the_variables(monkeypatch):
         monkeypatch.setattr(mod, "N_EVAL", 100)
         igd = mod.run("zdt1", "shift x = y - 100", "ncmowoa", 1)
         assert math.isfinite(igd) and igd > 0
+
+
+@pytest.fixture(scope="module")
+def common():
+    """benchmarks/_common.py loaded as a module."""
+    yield from load_benchmark("_common")
+
+
+def test_run_recorded_tees_and_writes_only_a_finished_run(common, tmp_path, monkeypatch, capsys):
+    root = common.ROOT
+    monkeypatch.chdir(root)
+    out = tmp_path / "x.txt"
+    seen = {}
+
+    def main():
+        seen["argv"] = list(sys.argv)
+        print("first line")
+        print("second", 2)
+
+    monkeypatch.setattr(sys, "argv", ["benchmarks/x.py", "--seeds", "3", "--out", str(out)])
+    common.run_recorded(main)
+    assert seen["argv"] == ["benchmarks/x.py", "--seeds", "3"]  # --out is not the script's
+    assert capsys.readouterr().out == "first line\nsecond 2\n"  # still printed
+    assert out.read_text() == "$ python benchmarks/x.py --seeds 3\nfirst line\nsecond 2\n"
+
+    def broken():
+        print("half of a report")
+        raise RuntimeError("killed")
+
+    monkeypatch.setattr(sys, "argv", ["benchmarks/x.py", "--out", str(out)])
+    with pytest.raises(RuntimeError):
+        common.run_recorded(broken)
+    # the earlier complete file stays, and no temporary file is left beside it
+    assert out.read_text().startswith("$ python benchmarks/x.py --seeds 3\n")
+    assert [f.name for f in tmp_path.iterdir()] == ["x.txt"]
+    # without --out nothing is written
+    monkeypatch.setattr(sys, "argv", ["benchmarks/x.py"])
+    common.run_recorded(main)
+    assert [f.name for f in tmp_path.iterdir()] == ["x.txt"]
