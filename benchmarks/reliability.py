@@ -105,8 +105,17 @@ def main(argv=None) -> int:
     ap.add_argument("--filter", choices=tuple(FILTERS), default="ekf")
     a = ap.parse_args(argv)
     t0 = time.time()
-    res = Parallel(n_jobs=a.jobs)(
-        delayed(one)(s, a.grid, a.initial, a.filter) for s in range(a.runs)
+    from tqdm import tqdm
+
+    calls = (delayed(one)(s, a.grid, a.initial, a.filter) for s in range(a.runs))
+    res = list(
+        tqdm(
+            Parallel(n_jobs=a.jobs, return_as="generator")(calls),
+            total=a.runs,
+            desc="runs",
+            unit="run",
+            disable=not sys.stderr.isatty(),  # a bar on a terminal only
+        )
     )
     el = time.time() - t0
     n = len(res)

@@ -327,9 +327,16 @@ def run_suite(
     ``jobs > 1`` spreads the runs over joblib worker processes; each run depends only on
     its (problem, algorithm, seed), so the numbers do not depend on ``jobs``.
     """
+    from tqdm import tqdm
+
     tasks = [(p, a, int(s)) for p in problems for a in algorithms for s in seeds]
+    # a bar on a terminal only (stderr), so the recorded output stays the report alone
+    bar = tqdm(total=len(tasks), desc="suite", unit="run", disable=not sys.stderr.isatty())
     if jobs == 1:
-        rows = [run_one(p, a, s, n_eval, pop_size) for p, a, s in tasks]
+        rows = []
+        for p, a, s in tasks:
+            rows.append(run_one(p, a, s, n_eval, pop_size))
+            bar.update()
     else:
         from joblib import Parallel, delayed
 
@@ -343,9 +350,14 @@ def run_suite(
         if __name__ != "__main__":
             cloudpickle.register_pickle_by_value(sys.modules[__name__])
         path = str(Path(__file__).resolve())
-        rows = Parallel(n_jobs=jobs)(
+        rows = []
+        # in task order, as they finish in that order
+        for row in Parallel(n_jobs=jobs, return_as="generator")(
             delayed(_run_in_worker)(path, p, a, s, n_eval, pop_size) for p, a, s in tasks
-        )
+        ):
+            rows.append(row)
+            bar.update()
+    bar.close()
     return pd.DataFrame(rows)
 
 

@@ -90,7 +90,18 @@ def main() -> None:
     seeds = range(1, args.seeds + 1)
     keys = [(p, t, a) for p in PROBLEMS for t in TRANSFORMS for a in ALGORITHMS]
     t0 = time.perf_counter()
-    flat = Parallel(n_jobs=args.jobs)(delayed(run)(p, t, a, s) for p, t, a in keys for s in seeds)
+    from tqdm import tqdm
+
+    calls = [delayed(run)(p, t, a, s) for p, t, a in keys for s in seeds]
+    flat = list(
+        tqdm(
+            Parallel(n_jobs=args.jobs, return_as="generator")(calls),
+            total=len(calls),
+            desc="runs",
+            unit="run",
+            disable=not sys.stderr.isatty(),  # a bar on a terminal only
+        )
+    )
     n = len(seeds)
     igd = {k: np.array(flat[i * n : (i + 1) * n]) for i, k in enumerate(keys)}
     print(

@@ -44,10 +44,24 @@ def _layer(module: str) -> int | None:
     return None
 
 
+def _runtime_nodes(tree: ast.AST):
+    """Every node of ``tree`` except those under ``if TYPE_CHECKING:`` (annotations only:
+    no import at run time, so no dependency of one layer on another)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and getattr(child.test, "id", None) == "TYPE_CHECKING":
+                stack.extend(child.orelse)
+                continue
+            stack.append(child)
+
+
 def _imports(path: Path) -> list[tuple[int, str]]:
-    """(line, module relative to the package) of every uavobs import in ``path``."""
+    """(line, module relative to the package) of every uavobs import in ``path`` that runs."""
     out = []
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+    for node in _runtime_nodes(ast.parse(path.read_text(), str(path))):
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             if node.module == "uavobs":
                 out += [(node.lineno, alias.name) for alias in node.names]

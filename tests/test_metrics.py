@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pymoo.indicators.gd import GD
 from pymoo.indicators.igd import IGD
 
@@ -169,3 +171,27 @@ def test_itae_hand_computation_and_time_conventions():
 def test_invalid_input_names_the_argument(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 40).flatmap(
+        lambda n: st.lists(st.tuples(*[st.integers(0, 6).map(float)] * 2), min_size=n, max_size=n)
+    )
+)
+def test_reference_front_is_the_non_dominated_set(points):
+    """Property: every kept point is non-dominated and distinct, and every point of the set
+    is one of them or dominated by one (small integer grids: many ties and copies)."""
+    from uavobs.metrics import reference_front
+
+    F = np.array(points, dtype=float)
+    front = reference_front(F)
+    assert len(np.unique(front, axis=0)) == len(front)
+
+    def dominates(a, b):
+        return bool(np.all(a <= b) and np.any(a < b))
+
+    for p in front:
+        assert not any(dominates(q, p) for q in F)
+    for q in F:
+        assert any(np.array_equal(p, q) or dominates(p, q) for p in front)

@@ -17,8 +17,26 @@ def test_stats_helpers():
 
 def test_reproduce_small_end_to_end(tmp_path):
     sc = Scenario.paper().replace(duration=2.0, estimate_start=(290.0, 270.0, 0.1))  # 4 steps
-    res = reproduce(str(tmp_path), seeds=2, quick=True, jobs=1, scenario=sc)
-    from uavobs.reproduce import REPORT_FILES
+    phases, runs = [], []
+    res = reproduce(
+        str(tmp_path),
+        seeds=2,
+        quick=True,
+        jobs=1,
+        scenario=sc,
+        progress=lambda done, total: runs.append((done, total)),
+        phase_progress=lambda *a: phases.append(a),
+    )
+    from uavobs.reproduce import PLANNERS, REPORT_FILES
+
+    # every phase a person waits for reports its progress, up to done == total
+    assert runs[-1] == (2 * len(PLANNERS), 2 * len(PLANNERS))
+    assert [a for a in phases if a[0] == "front quality"] == [
+        ("front quality", i, 4) for i in range(5)
+    ]
+    assert [a for a in phases if a[0] == "local optima"] == [
+        ("local optima", i, 3) for i in range(4)
+    ]
 
     # the set checked up front is the set written
     assert {p.name for p in tmp_path.iterdir()} - {"runs"} == set(REPORT_FILES)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable
 from typing import Any
 
 
@@ -28,7 +29,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     atomic_write_files({path: data})
 
 
-def check_not_folders(paths, name: str | None = None) -> None:
+def check_not_folders(paths: Iterable[str | os.PathLike], name: str | None = None) -> None:
     """Refuse target paths that are folders, before any work is done for them (ValueError;
     ``name``, the option or argument the paths come from, leads the message)."""
     for path in paths:

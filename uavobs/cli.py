@@ -384,12 +384,25 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
             )
     _out_dir(a.out)
     show = not a.quiet and sys.stderr.isatty()
-    bar = tqdm(total=None, desc="runs", unit="run", disable=not show)
+    bars: dict[str, tqdm] = {}
+    units = {"runs": "run", "front quality": "step", "local optima": "model"}
 
-    def progress(done: int, total: int) -> None:
+    def phase(name: str, done: int, total: int) -> None:
+        # one bar per phase, closed when its phase is done (or the next one starts), so a
+        # finished bar is not redrawn under the log lines that follow
+        if name not in bars:
+            for b in bars.values():
+                b.close()
+            bars[name] = tqdm(total=total, desc=name, unit=units.get(name, "it"), disable=not show)
+        bar = bars[name]  # a closed bar is disabled: updating it draws nothing
         bar.total = total
         bar.n = done
         bar.refresh()
+        if total and done >= total:
+            bar.close()
+
+    def progress(done: int, total: int) -> None:
+        phase("runs", done, total)
 
     def log(msg: str) -> None:
         if not a.quiet:
@@ -403,8 +416,10 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
         scheduler=a.scheduler,
         progress=progress,
         log=log,
+        phase_progress=phase,
     )
-    bar.close()
+    for b in bars.values():
+        b.close()
     print("\n".join(res["claims"]))
     print(f"wrote {os.path.join(a.out, 'report.md')}, tables (CSV) and figures in {a.out}")
     return 0

@@ -201,8 +201,8 @@ class TopsisCritic(DecisionMaking):
     def __init__(
         self,
         zero_to_one: bool = False,
-        ideal=None,
-        nadir=None,
+        ideal: ArrayLike | None = None,
+        nadir: ArrayLike | None = None,
         constant_column: str = "equal",
         constant_rtol: float = CONSTANT_RTOL,
         tie_atol: float = TIE_ATOL,
@@ -244,7 +244,9 @@ class TopsisCritic(DecisionMaking):
         self.constant_rtol = constant_rtol
         self.tie_atol = tie_atol
 
-    def do(self, F: ArrayLike, *, return_details: bool = False):
+    def do(
+        self, F: ArrayLike, *, return_details: bool = False
+    ) -> int | tuple[int, np.ndarray, np.ndarray]:
         """Validate ``F`` and return the chosen index (see the class docstring)."""
         return_details = check_bool("return_details", return_details)
         F = _as_front(F)

@@ -18,10 +18,14 @@ import os
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uavobs._checks import check_int
 from uavobs.scenario import Scenario
+
+if TYPE_CHECKING:
+    from uavobs.planners import Planner
+    from uavobs.simulation import Run
 
 __all__ = [
     "Cell",
@@ -110,7 +114,7 @@ def _planner_class(kind: Any) -> type:
     return cls
 
 
-def make_planner(spec: Mapping[str, Any]):
+def make_planner(spec: Mapping[str, Any]) -> Planner:
     """Build a planner from a plain, picklable spec dict.
 
     ``{"kind": "pareto", "algorithm": "ncmowoa", "objective": "mmd", ...}``,
@@ -284,7 +288,7 @@ def _done(out_dir: str, cell: Cell) -> bool:
     return True
 
 
-def compute_cell(cell: Cell):
+def compute_cell(cell: Cell) -> Run:
     """Run one cell and return its `uavobs.simulation.Run` (with the cell's names and
     fingerprint in ``meta``) without writing anything; what a dask worker runs."""
     from uavobs.simulation import simulate

@@ -39,7 +39,7 @@ import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
@@ -59,6 +59,10 @@ from uavobs.planners import (
 )
 from uavobs.problems.step import SEPARATION_CAP, StepProblem
 from uavobs.scenario import Scenario
+
+if TYPE_CHECKING:
+    import casadi
+    from pymoo.core.decision_making import DecisionMaking
 
 __all__ = [
     "StepModel",
@@ -415,7 +419,7 @@ class StepModel:
         )
 
     # -------------------------------------------------------------- solver
-    def solver(self, n: int, with_f2: bool = True):
+    def solver(self, n: int, with_f2: bool = True) -> casadi.Function:
         """IPOPT over n copies of u: min sum_c a1_c f1_c + a2_c f2_c + a3_c f2_log_c.
 
         Variables: u_1..u_n (2n); parameters: the step's (n_param) then (a1, a2, a3) per
@@ -541,7 +545,7 @@ class GradientPlanner:
         n_epsilon: int = 20,
         max_gap: float = 0.03,
         n_refine: int = 60,
-        decision=None,
+        decision: DecisionMaking | None = None,
         max_iter: int = 100,
         tol: float = 1e-8,
         fallback_grid: int = 21,

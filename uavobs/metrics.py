@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
+from pymoo.core.problem import Problem
 from pymoo.indicators.gd import GD
 from pymoo.indicators.hv import HV
 from pymoo.indicators.igd import IGD
@@ -178,7 +179,7 @@ def check_grid_resolution(n: Any, refine: Any, n_name: str = "n") -> tuple[int, 
 
 
 def grid_reference_front(
-    problem, n: int = 401, refine: int = 11, chunk: int = 20000
+    problem: Problem, n: int = 401, refine: int = 11, chunk: int = 20000
 ) -> tuple[np.ndarray, np.ndarray, dict]:
     """The "true" front of a two-variable step problem by exhaustive grid search (SPEC 9).
 

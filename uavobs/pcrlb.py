@@ -21,13 +21,17 @@ bearings, so it is a reference curve, not a strict bound for every run.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uavobs._checks import check_real
 from uavobs.estimation import is_spd, measurement_jacobian
 from uavobs.scenario import Scenario
+
+if TYPE_CHECKING:
+    from uavobs.simulation import Run  # annotations only: pcrlb sits below simulation
 
 __all__ = [
     "BoundUndefined",
@@ -76,7 +80,7 @@ def _positions_and_scenario(
 
 
 def information_matrices(
-    run_or_positions,
+    run_or_positions: Run | ArrayLike,
     scenario: Scenario | None = None,
     P0: np.ndarray | None = None,
     Qx: np.ndarray | None = None,
@@ -141,7 +145,9 @@ def _matrix(name: str, value: Any) -> np.ndarray:
     return m
 
 
-def pcrlb(run_or_positions, scenario: Scenario | None = None, **kwargs) -> np.ndarray:
+def pcrlb(
+    run_or_positions: Run | ArrayLike, scenario: Scenario | None = None, **kwargs: Any
+) -> np.ndarray:
     """The posterior Cramér–Rao bound B_k = J_k^-1 (K + 1, 3, 3) [m², m rad, rad²].
 
     ``run_or_positions`` is a ``Run`` (its positions and scenario) or positions (K + 1, 2)
@@ -168,13 +174,15 @@ def pcrlb(run_or_positions, scenario: Scenario | None = None, **kwargs) -> np.nd
     return B
 
 
-def pcrlb_localization(run, scenario: Scenario | None = None, **kwargs) -> np.ndarray:
+def pcrlb_localization(
+    run: Run | ArrayLike, scenario: Scenario | None = None, **kwargs: Any
+) -> np.ndarray:
     """sqrt(B_k[0, 0] + B_k[1, 1]) (K + 1,) [m]: the bound on the localization RMSE."""
     B = pcrlb(run, scenario, **kwargs)
     return np.sqrt(B[:, 0, 0] + B[:, 1, 1])
 
 
-def pcrlb_bias(run, scenario: Scenario | None = None, **kwargs) -> np.ndarray:
+def pcrlb_bias(run: Run | ArrayLike, scenario: Scenario | None = None, **kwargs: Any) -> np.ndarray:
     """sqrt(B_k[2, 2]) (K + 1,) [rad]: the bound on the bias RMSE."""
     return np.sqrt(pcrlb(run, scenario, **kwargs)[:, 2, 2])
 

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.decision_making import DecisionMaking
 from pymoo.core.population import Population
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
@@ -108,9 +110,13 @@ class Plan:
 class Planner(Protocol):
     """Anything with ``plan(state) -> Plan`` and a ``describe() -> dict`` for the record."""
 
-    def plan(self, state: StepState) -> Plan: ...
+    def plan(self, state: StepState) -> Plan:
+        """The control of one step: solve the step problem of ``state`` and pick."""
+        ...
 
-    def describe(self) -> dict[str, Any]: ...
+    def describe(self) -> dict[str, Any]:
+        """A JSON-able description of the planner and its settings, for the run record."""
+        ...
 
 
 def _decision(decision):
@@ -126,7 +132,7 @@ def _decision(decision):
     return decision
 
 
-def decision_record(decision) -> dict[str, Any]:
+def decision_record(decision: DecisionMaking) -> dict[str, Any]:
     """The decision rule for a run record: its class under "decision" and its public settings
     under "decision_settings" (`uavobs._plain.plain`, one level: numbers, strings, numeric
     arrays such as PseudoWeights' ``weights``; an object setting by its class name)."""
@@ -277,7 +283,7 @@ class ParetoPlanner:
         self,
         algorithm: str = "ncmowoa",
         objective: str = "mmd",
-        decision=None,
+        decision: DecisionMaking | None = None,
         pop_size: int | None = None,
         n_iter: int | None = None,
         algorithm_kwargs: dict[str, Any] | None = None,
@@ -380,7 +386,7 @@ class ParetoPlanner:
             kwargs.setdefault("spiral_q", scenario.spiral_q)
         return kwargs
 
-    def solve(self, problem: StepProblem, seed: int, scenario: Scenario):
+    def solve(self, problem: StepProblem, seed: int, scenario: Scenario) -> Algorithm:
         """Run the configured algorithm on ``problem``; returns the pymoo algorithm, finished.
 
         Always the pymoo ``Algorithm`` (whatever ``engine``), for callers that want its
@@ -496,7 +502,9 @@ def control_grid(scenario: Scenario, n: int = 101) -> np.ndarray:
 class GridPlanner:
     """Exhaustive n x n grid over the two controls; the feasible first front, then ``decision``."""
 
-    def __init__(self, objective: str = "mmd", n: int = 101, decision=None) -> None:
+    def __init__(
+        self, objective: str = "mmd", n: int = 101, decision: DecisionMaking | None = None
+    ) -> None:
         objective = resolve_objective(objective)
         self.n = check_grid_n(n)
         self.objective = objective

@@ -8,12 +8,17 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
 
 from uavobs.observability import ObservabilityMap
+
+if TYPE_CHECKING:
+    from uavobs.simulation import Run
 
 __all__ = [
     "png_bytes",
@@ -25,7 +30,7 @@ __all__ = [
 ]
 
 
-def png_bytes(fig, dpi: int = 110) -> bytes:
+def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
     """The figure as PNG bytes (for a caller that writes its files as one set); closes it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
@@ -33,7 +38,7 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
-def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0):
+def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0) -> Figure:
     """Fig. 9/10: J-hat heatmaps side by side, unobservable cells (J-hat >= 1) marked."""
     n = len(maps)
     fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, constrained_layout=True)
@@ -83,7 +88,7 @@ def _save_safe_log(ax, y):
         ax.set_yscale("log")
 
 
-def plot_trajectory_and_turn_rate(run):
+def plot_trajectory_and_turn_rate(run: Run) -> Figure:
     """Fig. 11: (a) UAV trajectory with the target and the estimate track, (b) turn rate."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
     p, e = run.positions, run.estimates
@@ -115,7 +120,7 @@ def plot_trajectory_and_turn_rate(run):
     return fig
 
 
-def plot_estimation(run, pcrlb: np.ndarray | None = None):
+def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
     """Fig. 12: (a) estimate track, (b) localization error, (c) bias error, (d) J-hat."""
     fig, ax = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
     e = run.estimates
@@ -157,7 +162,9 @@ def _band(ax, t, Y, label, color=None):
         ax.fill_between(t, lo, hi, alpha=0.2, color=line.get_color())
 
 
-def plot_comparison(groups: dict, title: str = "", with_estimates: bool = True):
+def plot_comparison(
+    groups: dict[str, Sequence[Run]], title: str = "", with_estimates: bool = True
+) -> Figure:
     """Figs. 13/14: localization error, bias error and J-hat per group of runs.
 
     ``groups`` maps a label to a list of runs (Monte Carlo seeds); the median is drawn with
@@ -206,7 +213,10 @@ _ITAE_UNITS = {
 }
 
 
-def plot_itae_bars(table: dict, keys=("itae_localization", "itae_bias_deg", "itae_observability")):
+def plot_itae_bars(
+    table: dict[str, dict[str, Sequence[float]]],
+    keys: Sequence[str] = ("itae_localization", "itae_bias_deg", "itae_observability"),
+) -> Figure:
     """Fig. 15a: ITAE per algorithm (median with IQR error bars); ``table[label][key]`` lists."""
     labels = list(table)
     fig, ax = plt.subplots(1, len(keys), figsize=(4.4 * len(keys), 3.8), constrained_layout=True)

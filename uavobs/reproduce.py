@@ -19,10 +19,12 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uavobs._io import atomic_write_files, check_not_folders
 from uavobs.experiments import cells_for, load_results, run_sweep
 from uavobs.scenario import Scenario
+from uavobs.simulation import Run
 
 __all__ = [
     "PAPER_TABLE3",
@@ -78,7 +80,7 @@ REPORT_FILES = (
 )
 
 
-def mc_stats(x) -> dict[str, float]:
+def mc_stats(x: ArrayLike) -> dict[str, float]:
     """Mean, std (ddof=1), median, quartiles q1 and q3, and count of a Monte Carlo sample.
 
     The sample must not be empty (ValueError)."""
@@ -106,7 +108,7 @@ def _finite_stats(x) -> dict[str, float]:
     return {"mean": nan, "std": nan, "median": nan, "q1": nan, "q3": nan, "n": 0}
 
 
-def paired_test(a, b) -> float:
+def paired_test(a: ArrayLike, b: ArrayLike) -> float:
     """Two-sided Wilcoxon signed-rank p-value of paired samples (same seeds -> same noise).
 
     NaN with fewer than 2 pairs; 1.0 if every difference is zero.
@@ -122,7 +124,7 @@ def paired_test(a, b) -> float:
     return float(wilcoxon(a, b, zero_method="wilcox").pvalue)
 
 
-def paired_shift(a, b) -> float:
+def paired_shift(a: ArrayLike, b: ArrayLike) -> float:
     """Hodges-Lehmann estimate of the paired shift a - b: the median of the Walsh averages
     (d_i + d_j) / 2, i <= j, of the differences d = a - b.
 
@@ -142,7 +144,7 @@ def _metric(run, key: str) -> float:
     return s[key]
 
 
-def paired(a, b) -> dict[str, float]:
+def paired(a: ArrayLike, b: ArrayLike) -> dict[str, float]:
     """Paired comparison of a against b over the pairs where both are defined (not NaN).
 
     Keys: ``n`` pairs used, ``n_dropped`` pairs with a NaN on either side, ``p`` the
@@ -221,13 +223,14 @@ def _rate_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
 
 
 def front_quality(
-    reference_run,
+    reference_run: Run,
     steps: list[int],
     algorithms: tuple[str, ...],
     alg_seeds: int,
     grid_n: int,
     refine: int = 11,
     progress: Callable[[str], None] | None = None,
+    step_progress: Callable[[int, int], None] | None = None,
 ) -> list[dict[str, Any]]:
     """GD/IGD of each algorithm's final front on fixed step problems of a reference run.
 
@@ -236,11 +239,15 @@ def front_quality(
     each algorithm with ``alg_seeds`` seeds; its result (feasible first front) is scored:
     the paper's GD/IGD and pymoo's GD, IGD and HV on the reference-normalised objectives,
     the HV's reference point (``HV_REF_POINT``) in the columns ``hv_ref_f1``/``hv_ref_f2``.
+    After each step, ``progress`` gets a log line and ``step_progress(done, total)`` the
+    count of steps done.
     """
     from uavobs.metrics import grid_reference_front, pymoo_indicators, reference_scale
     from uavobs.planners import ParetoPlanner
 
     rows = []
+    if step_progress is not None:
+        step_progress(0, len(steps))
     for k in steps:
         state = reference_run.state(k)
         problem = state.problem("mmd")
@@ -292,11 +299,18 @@ def front_quality(
                 rows.append(row)
         if progress is not None:
             progress(f"front quality: step {k} done")
+        if step_progress is not None:
+            step_progress(len({r["step"] for r in rows}), len(steps))
     return rows
 
 
 def gradient_section(
-    by: dict, scenario: Scenario, quick: bool, claims: list[str], say: Callable[[str], None]
+    by: dict,
+    scenario: Scenario,
+    quick: bool,
+    claims: list[str],
+    say: Callable[[str], None],
+    model_progress: Callable[[int, int], None] | None = None,
 ) -> list[str]:
     """Issue 5: MOO1/MOO2/MOO3 x {NCMOWOA, IPOPT}, the local-optima test and RMSE/PCRLB."""
     from uavobs.gradient_checks import local_optima_rate
@@ -367,7 +381,9 @@ def gradient_section(
         "| model | worse local optimum | rate | 95 % interval (Clopper-Pearson) | largest gap |",
         "|---|---|---|---|---|",
     ]
-    for obj, name in (("separation", "MOO2"), ("mmd", "MOO1"), ("fisher", "MOO3")):
+    if model_progress is not None:
+        model_progress(0, 3)
+    for i, (obj, name) in enumerate((("separation", "MOO2"), ("mmd", "MOO1"), ("fisher", "MOO3"))):
         sts = states if obj != "mmd" else states[: max(5, n_states // 5)]
         pv = prev[: len(sts)]
         res = local_optima_rate(
@@ -392,6 +408,8 @@ def gradient_section(
             f"95 % interval [{lo:.2g}, {hi:.2g}] -> **{verdict}** (claim: gradient "
             "methods fall into local optima, read as a rate above 5 %)."
         )
+        if model_progress is not None:
+            model_progress(i + 1, 3)
     lines.append("")
     if scenario == Scenario.paper():
         start_text = "the paper's one fixed estimate"
@@ -483,8 +501,13 @@ def reproduce(
     scenario: Scenario | None = None,
     progress: Callable[[int, int], None] | None = None,
     log: Callable[[str], None] | None = None,
+    phase_progress: Callable[[str, int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the tables as plain data.
+
+    ``progress(done, total)`` follows the closed-loop runs; ``phase_progress(phase, done,
+    total)`` the phases after them ("front quality": step problems, "local optima": step
+    models); ``log`` gets a line per stage.
 
     ``quick``: at most 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid
     and 2 algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds), and the local-optima
@@ -597,8 +620,20 @@ def reproduce(
         f"front quality: {len(fq_steps)} step problems, {grid_n}x{grid_n} reference grid, "
         f"{alg_seeds} seeds per algorithm"
     )
+
+    def phase(name: str) -> Callable[[int, int], None] | None:
+        if phase_progress is None:
+            return None
+        return lambda done, total: phase_progress(name, done, total)
+
     fq = front_quality(
-        by["moo1_ncmowoa"][0], fq_steps, PAPER_ALGOS, alg_seeds, grid_n, progress=say
+        by["moo1_ncmowoa"][0],
+        fq_steps,
+        PAPER_ALGOS,
+        alg_seeds,
+        grid_n,
+        progress=say,
+        step_progress=phase("front quality"),
     )
     # the report's files are written together at the end (`atomic_write_files`)
     files: dict[str, bytes | str] = {os.path.join(out_dir, "front_quality.csv"): _csv(fq)}
@@ -729,7 +764,7 @@ def reproduce(
             f"significantly higher than: {', '.join(worse) or 'none'} -> **{verdict}**."
         )
     # ---------------------------------------------------------------- gradient baselines
-    lines += gradient_section(by, scenario, quick, claims, say)
+    lines += gradient_section(by, scenario, quick, claims, say, phase("local optima"))
     p_seeds, p_steps = 2.0 ** (1 - len(seed_list)), 2.0 ** (1 - len(fq_steps))
     floor_note = (
         f"Paired tests are two-sided Wilcoxon signed-rank tests; with n pairs and no ties the "

@@ -20,7 +20,7 @@ import time
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,6 +31,9 @@ from uavobs.estimation import BiasEKF, BiasUKF, FilterDivergence, nees
 from uavobs.planners import Planner, StepState
 from uavobs.scenario import Scenario
 from uavobs.sensing import measure_bearing, wrap
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["simulate", "Run", "RUN_FORMAT", "streams", "INITIAL_ESTIMATES"]
 
@@ -274,7 +277,7 @@ class Run:
         """True when ``path.json`` and ``path.npz`` exist and belong to the same save."""
         return Run.saved_metadata(path) is not None
 
-    def to_frame(self):
+    def to_frame(self) -> pd.DataFrame:
         """A pandas DataFrame with one row per executed step k = 1..K (state after step k).
 
         Needs pandas (``pip install "uavobs[pandas]"``).

@@ -89,6 +89,7 @@ class CrowdingDistance(CrowdingDiversity):
     """
 
     def do(self, F: np.ndarray, n_remove: int = 0, **kwargs: Any) -> np.ndarray:
+        """The crowding distance of each row of ``F`` (``n_remove`` is not used)."""
         return crowding_distance(F)
 
     def _do(self, F: np.ndarray, n_remove: int | None = None, **kwargs: Any) -> np.ndarray:
@@ -123,6 +124,8 @@ class NonDominatedFronts(NonDominatedSorting):
         n_fronts: int | None = None,
         **kwargs: Any,
     ) -> Any:
+        """pymoo's ``NonDominatedSorting.do`` (same arguments and answer), with infinities in
+        three or more objectives ranked through finite stand-ins of the same order."""
         F = np.asarray(F, dtype=float)
         if self.dominator is None:
             if self.epsilon is not None:

@@ -71,7 +71,7 @@ generations: from the termination (``("n_gen", G)`` gives ``G - 1``, ``("n_eval"
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
@@ -83,6 +83,7 @@ from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.util.display.multi import MultiObjectiveOutput
+from pymoo.util.display.output import Output
 
 from uavobs._checks import check_int
 from uavobs.algorithms._duplicates import check_eliminate_duplicates
@@ -289,10 +290,10 @@ class MOEDO(Algorithm):
         variant: Literal["paper", "matlab"] = "paper",
         n_iter: int | None = None,
         sampling: Sampling | None = None,
-        output=None,
+        output: Output | None = None,
         eliminate_duplicates: bool = False,
         repair: Repair | None = None,
-        **kwargs,
+        **kwargs: Any,
     ) -> None:
         check_int("pop_size", pop_size, 2)
         if variant not in VARIANTS:

@@ -407,6 +407,7 @@ class FewDistinctSafe:
         self.inner = inner
 
     def do(self, F: np.ndarray, n_remove: int = 0, **kwargs: Any) -> np.ndarray:
+        """The inner crowding of ``F``'s rows, made safe for fronts of few distinct points."""
         n, m = F.shape
         if n > m:
             copy = find_duplicates(F, epsilon=1e-32)
@@ -632,6 +633,7 @@ class NCMOWOA(Algorithm):
     _in_next = False
 
     def next(self) -> None:
+        """One ask -> evaluate -> tell step of pymoo's loop (``Algorithm.next``)."""
         # inside pymoo's loop only a user callback runs between one tell and the next ask;
         # `_archive` checks its cache against the individuals only where a user can have
         # changed them
