@@ -268,6 +268,28 @@ def _order_table_cached(tol: float, p_max: int) -> np.ndarray:
     return table
 
 
+@functools.lru_cache(maxsize=16)
+def _beyond_order(p_max: int) -> np.ndarray:
+    """beyond[q - 1, k] = k >= q for series orders q = 1..p_max and columns k < p_max: the
+    moments a candidate of order q leaves out (read-only, built once per p_max)."""
+    k = np.arange(p_max)
+    table = k[None, :] >= k[:, None] + 1
+    table.flags.writeable = False
+    return table
+
+
+@functools.lru_cache(maxsize=256)
+def _moment_scale(m: int, p: int) -> np.ndarray:
+    """1 / (m sqrt(k!)) for k < p, by `MMDObservability._moments`' cumulative product
+    (read-only, built once per (m, p))."""
+    scale = np.empty(p)
+    scale[0] = 1.0 / m
+    scale[1:] = 1.0 / np.sqrt(np.arange(1, p))
+    np.cumprod(scale, out=scale)
+    scale.flags.writeable = False
+    return scale
+
+
 def _order_table(tol: float, p_max: int) -> np.ndarray:
     """The non-decreasing R_max table of (tol, p_max), built once per pair (read-only)."""
     return _order_table_cached(float(tol), int(p_max))
@@ -391,10 +413,7 @@ class MMDObservability:
         # |v|^k < 1e270 for k < 200: no overflow), each row summed on its own
         # (np.add.reduce along the row: the same operations whatever the other rows are),
         # then scaled by 1 / (m sqrt(k!)).
-        scale = np.empty(p)
-        scale[0] = 1.0 / m
-        scale[1:] = 1.0 / np.sqrt(np.arange(1, p))
-        np.cumprod(scale, out=scale)
+        scale = _moment_scale(m, p)
         if n == 1:
             # one cloud (the reference x): every power in one cumulative product, the
             # same multiplications in the same order as the loop below
@@ -478,33 +497,39 @@ class MMDObservability:
         out = np.empty(n)
         if self.method == "direct":
             series = np.zeros(n, dtype=bool)
+            n_series = 0
         else:
             v = y - self._centre
             v /= self.beta
-            R = np.maximum(np.abs(v).max(axis=1), self._rx)
+            R = np.abs(v).max(axis=1)
+            np.maximum(R, self._rx, out=R)
             # each candidate's own order: the smallest p with R <= R_max[p]; beyond the
             # table, exact sums
             series = self._rmax[-1] >= R
-            if np.any(series):
-                if not series.all():
+            n_series = int(np.count_nonzero(series))
+            if n_series:
+                if n_series < n:
                     v, R = v[series], R[series]
                 # R_max[p] grows with p, so the first p with R <= R_max[p] is a bisection
                 p_own = np.searchsorted(self._rmax, R, side="left") + 1
                 p = int(p_own.max())
-                # B (n, p_max): the candidate's moments up to its own order, zeros beyond,
-                # so that the sums over the order have the same length and terms for
-                # every candidate in every batch
-                B = np.zeros((len(v), self._p_max))
-                B[:, :p] = self._moments(v, p)
+                # D (n, p_max): A_n - B_n up to the candidate's own order, zeros beyond, so
+                # that the sums over the order have the same length and terms for every
+                # candidate in every batch (the columns from p on are zero for all)
+                D = np.zeros((len(v), self._p_max))
+                Dp = D[:, :p]
                 # MMD_b² = sum_n (A_n - B_n)² (the feature map of the truncated series):
                 # no O(1) kernel means cancel, so the value keeps its relative precision
                 # down to the J-hat cap, where kxx + kyy - 2 kxy loses ~eps / MMD_b²
-                D = np.subtract(self._A, B, out=B)
-                D[np.arange(self._p_max)[None, :] >= p_own[:, None]] = 0.0
-                np.multiply(D, D, out=D)
-                out[series] = np.add.reduce(D, axis=1)
+                np.subtract(self._A[:p], self._moments(v, p), out=Dp)
+                Dp[_beyond_order(self._p_max)[p_own - 1, :p]] = 0.0
+                np.multiply(Dp, Dp, out=Dp)
+                if n_series == n:
+                    out = np.add.reduce(D, axis=1)
+                else:
+                    out[series] = np.add.reduce(D, axis=1)
         direct = ~series
-        if np.any(direct):
+        if n_series < n:
             yd = y[direct]
             out[direct] = (
                 self.kxx
