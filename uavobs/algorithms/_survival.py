@@ -146,7 +146,7 @@ class NonDominatedFronts(NonDominatedSorting):
             return plain.do(
                 F, return_rank, only_non_dominated_front, n_stop_if_ranked, n_fronts, **kwargs
             )
-        ranks = pareto_rank(F)
+        ranks = _pareto_rank(F)
         if only_non_dominated_front:
             return np.flatnonzero(ranks == 0)
         fronts = []
@@ -162,6 +162,41 @@ class NonDominatedFronts(NonDominatedSorting):
             if n_stop_if_ranked is not None and n_ranked >= n_stop_if_ranked:
                 break  # after the front, as pymoo: at least one front is returned
         return fronts
+
+
+try:  # moocore's C kernel, as moocore.pareto_rank calls it
+    from moocore._moocore import DIMENSION_MAX as _DIMENSION_MAX
+    from moocore._moocore import ffi as _ffi
+    from moocore._moocore import lib as _lib
+
+    _C_PARETO_RANK = _lib.pareto_rank
+except (ImportError, AttributeError):  # another moocore layout: its public function
+    _C_PARETO_RANK = None
+
+
+def _pareto_rank(F: np.ndarray) -> np.ndarray:
+    """``moocore.pareto_rank(F)`` for a float64 F (n, m): the same C call on the same
+    numbers, without the wrapper's argument handling (``maximise`` parsing and conversions,
+    half of its time on the planner's fronts of 50-100 points). Any case the wrapper
+    treats specially (fewer than 2 or more than DIMENSION_MAX objectives, another dtype or
+    shape) goes to moocore's function itself."""
+    if (
+        _C_PARETO_RANK is None
+        or F.ndim != 2
+        or F.dtype != np.float64
+        or not 2 <= F.shape[1] <= _DIMENSION_MAX
+    ):
+        return pareto_rank(F)
+    F = np.ascontiguousarray(F)
+    n, m = F.shape
+    ranks = np.empty(n, dtype=np.intc)
+    _C_PARETO_RANK(
+        _ffi.from_buffer("int []", ranks),
+        _ffi.from_buffer("double []", F),
+        _ffi.cast("size_t", n),
+        _ffi.cast("uint_fast8_t", m),
+    )
+    return ranks
 
 
 def _finite_stand_ins(F: np.ndarray) -> np.ndarray:
