@@ -35,6 +35,7 @@ the host (an earlier run gave 44.3 against 50.9 ms per step); the step ratio sta
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -59,26 +60,42 @@ def crowding_distance(F: np.ndarray) -> np.ndarray:
         return np.full(n, np.inf)
     Ft = F.T.copy()  # (m, n): each objective contiguous
     # position of the k-th smallest value of objective j in the flattened Ft
-    flat = np.argsort(Ft, axis=1, kind="stable")
-    flat += np.arange(0, m * n, n)[:, None]
+    flat = Ft.argsort(axis=1, kind="stable")
+    flat += _row_offsets(m, n)
     flat = flat.ravel()
     # the sorted objectives between -inf and +inf, as pymoo's two vstacks
     P = np.empty((m, n + 2))
     P[:, 0] = -np.inf
     P[:, n + 1] = np.inf
-    P[:, 1 : n + 1] = Ft.ravel()[flat].reshape(m, n)
+    P[:, 1 : n + 1] = Ft.take(flat).reshape(m, n)
     # max - min of the sorted values: NaN sorts last, so a NaN range stays NaN
     norm = P[:, n] - P[:, 1]
-    norm[norm == 0] = np.nan
+    np.copyto(norm, np.nan, where=norm == 0)
     gaps = P[:, 1:] - P[:, :-1]  # (m, n + 1): gap k lies between sorted points k-1 and k
     gaps /= norm[:, None]
-    gaps[np.isnan(gaps)] = 0.0
+    np.copyto(gaps, 0.0, where=np.isnan(gaps))
     per_objective = gaps[:, :-1] + gaps[:, 1:]  # distance to last + distance to next
     unsorted = np.empty(m * n)
     unsorted[flat] = per_objective.ravel()
+    if m == 2:
+        # the row sum of two terms is their one addition, in either order: every term is
+        # +0, positive or +inf here (gaps of sorted values, NaN set to 0), so no signed
+        # zero or NaN can tell the orders apart
+        total = unsorted[:n] + unsorted[n:]
+        total /= m
+        return total
     # summed along rows of a C-ordered (n, m) array, as pymoo's: from m = 8 numpy sums a
     # contiguous row in another order than a strided one (1e-17 apart, which reorders ties)
     return np.ascontiguousarray(unsorted.reshape(m, n).T).sum(axis=1) / m
+
+
+@functools.lru_cache(maxsize=64)
+def _row_offsets(m: int, n: int) -> np.ndarray:
+    """(m, 1) offsets 0, n, ..., (m - 1) n of the rows of a flattened (m, n) array
+    (read-only, built once per shape)."""
+    offsets = np.arange(0, m * n, n)[:, None]
+    offsets.flags.writeable = False
+    return offsets
 
 
 class CrowdingDistance(CrowdingDiversity):
