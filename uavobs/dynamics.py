@@ -25,7 +25,12 @@ def nominal_position(
     theta = propagate_heading(heading, turn_rate, dt)
     V = np.asarray(speed, dtype=float)
     p = np.asarray(position, dtype=float)
-    p_next = np.stack([p[0] + V * np.cos(theta) * dt, p[1] + V * np.sin(theta) * dt], axis=-1)
+    x = p[0] + V * np.cos(theta) * dt
+    y = p[1] + V * np.sin(theta) * dt
+    # np.stack([x, y], axis=-1) (x and y have the broadcast shape), written in place
+    p_next = np.empty(np.shape(x) + (2,))
+    p_next[..., 0] = x
+    p_next[..., 1] = y
     return p_next, np.asarray(theta)
 
 

@@ -165,12 +165,12 @@ class NonDominatedFronts(NonDominatedSorting):
             )
         ranks = _pareto_rank(F)
         if only_non_dominated_front:
-            return np.flatnonzero(ranks == 0)
+            return (ranks == 0).nonzero()[0]
         fronts = []
         n_ranked = 0
         rank = 0
         while True:
-            front = np.flatnonzero(ranks == rank)
+            front = (ranks == rank).nonzero()[0]
             if len(front) == 0:  # ranks run 0, 1, ..., max without a gap
                 break
             fronts.append(front)
@@ -259,5 +259,5 @@ def randomized_argsort(
     if order not in ("ascending", "descending"):
         raise ValueError(f"order: must be 'ascending' or 'descending', got {order!r}")
     P = random_state.permutation(len(A))
-    I = P[np.argsort(A[P], kind="quicksort")]  # noqa: E741 (pymoo's name)
+    I = P[A[P].argsort(kind="quicksort")]  # noqa: E741 (pymoo's name)
     return I[::-1] if order == "descending" else I

@@ -126,7 +126,9 @@ def woa_step(
     A = 2.0 * a * r1 - a
     C = 2.0 * r2
     linear = p < 0.5
-    encircle = linear & np.all(np.abs(A) <= 1.0, axis=1)
+    # np.all(..., axis=1) is this reduction (ndarray.all -> logical_and.reduce)
+    encircle = np.logical_and.reduce(np.abs(A) <= 1.0, axis=1)
+    encircle &= linear
 
     # Encircling and search share one formula; only the reference point differs.
     ref = np.where(encircle[:, None], leader[None, :], X[rand_idx])
@@ -136,7 +138,7 @@ def woa_step(
 
     X_new = np.where(linear[:, None], X_lin, X_spi)
     if xl is not None or xu is not None:
-        X_new = np.clip(X_new, xl, xu)
+        X_new.clip(xl, xu, out=X_new)  # np.clip's own call, in place on the fresh array
     return X_new
 
 
@@ -329,9 +331,9 @@ def ncess(
         return distinct_first(X, n_survive, survive)
     if not constrained:
         return rank_and_crowding(F, n_survive, random_state, nds, crowding, fronts)
-    feas_idx = np.flatnonzero(feasible)
-    infeas_idx = np.flatnonzero(~feasible)
-    infeas_idx = infeas_idx[np.argsort(cv[infeas_idx])]
+    feas_idx = feasible.nonzero()[0]
+    infeas_idx = (~feasible).nonzero()[0]
+    infeas_idx = infeas_idx[cv[infeas_idx].argsort()]
     if len(feas_idx) > 0:
         sub = None if fronts is None else []
         kept = feas_idx[
@@ -366,7 +368,7 @@ def archive_rank(
     """
     any_feasible = bool(feasible.any())
     if any_feasible:
-        idx = np.flatnonzero(feasible)
+        idx = feasible.nonzero()[0]
         opt = idx[nds.do(F[idx], only_non_dominated_front=True)]
     else:
         opt = np.argsort(cv, kind="stable")[:1]
@@ -383,8 +385,9 @@ def archive_rank(
     else:
         cd = crowding.do(F[front])
         # boundary points have infinite distance; ties keep front order (deterministic)
-        best = front[np.argsort(-cd, kind="stable")[:n_leaders]]
-    return opt, X[best].mean(axis=0)
+        best = front[(-cd).argsort(kind="stable")[:n_leaders]]
+    # X[best].mean(axis=0): numpy's mean is this sum divided by the count
+    return opt, np.add.reduce(X[best], axis=0) / len(best)
 
 
 #: pymoo's crowding metrics by name (``get_crowding_function``); a callable is also accepted.
