@@ -306,3 +306,36 @@ def test_moocore_inf_script_counts_against_a_brute_force():
         )
         wrong_pymoo, wrong_ours = mod.count_wrong(3, 40, 12, 0.1, seed=4)
         assert wrong_ours == 0 and 0 <= wrong_pymoo <= 40
+
+
+def test_direct_pareto_rank_call_equals_moocores_function():
+    """The C kernel called without moocore's wrapper (a private interface, so checked at
+    import against the public function) ranks exactly as moocore.pareto_rank."""
+    from moocore import pareto_rank
+
+    from uavobs.algorithms import _survival
+
+    assert _survival._C_PARETO_RANK_OK  # on the moocore this was written for
+    rng = np.random.default_rng(5)
+    for m in (2, 3, 4):
+        for n in (1, 2, 7, 60):
+            F = rng.integers(0, 6, size=(n, m)).astype(float)
+            np.testing.assert_array_equal(_survival._pareto_rank(F), pareto_rank(F))
+            # a strided view and float32 take the same or moocore's own path
+            G = np.asfortranarray(F)
+            np.testing.assert_array_equal(_survival._pareto_rank(G), pareto_rank(F))
+            np.testing.assert_array_equal(
+                _survival._pareto_rank(F.astype(np.float32)), pareto_rank(F.astype(np.float32))
+            )
+    # a kernel that disagrees (another rank convention) or whose signature changed is not used
+    assert _survival._c_kernel_agrees()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_survival, "_c_pareto_rank", lambda F: pareto_rank(F) + 1)
+        assert not _survival._c_kernel_agrees()
+
+    def changed_signature(*args):
+        raise TypeError("pareto_rank() takes 5 arguments (4 given)")
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_survival, "_C_PARETO_RANK", changed_signature)
+        assert not _survival._c_kernel_agrees()

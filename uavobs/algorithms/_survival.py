@@ -191,20 +191,7 @@ except (ImportError, AttributeError):  # another moocore layout: its public func
     _C_PARETO_RANK = None
 
 
-def _pareto_rank(F: np.ndarray) -> np.ndarray:
-    """``moocore.pareto_rank(F)`` for a float64 F (n, m): the same C call on the same
-    numbers, without the wrapper's argument handling (``maximise`` parsing and conversions,
-    half of its time on the planner's fronts of 50-100 points). Any case the wrapper
-    treats specially (fewer than 2 or more than DIMENSION_MAX objectives, another dtype or
-    shape) goes to moocore's function itself."""
-    if (
-        _C_PARETO_RANK is None
-        or F.ndim != 2
-        or F.dtype != np.float64
-        or not 2 <= F.shape[1] <= _DIMENSION_MAX
-    ):
-        return pareto_rank(F)
-    F = np.ascontiguousarray(F)
+def _c_pareto_rank(F: np.ndarray) -> np.ndarray:
     n, m = F.shape
     ranks = np.empty(n, dtype=np.intc)
     _C_PARETO_RANK(
@@ -214,6 +201,43 @@ def _pareto_rank(F: np.ndarray) -> np.ndarray:
         _ffi.cast("uint_fast8_t", m),
     )
     return ranks
+
+
+def _c_kernel_agrees() -> bool:
+    """The direct call is moocore's private interface (checked on moocore 0.3.2): used only
+    if it gives moocore.pareto_rank's own answer on fronts with ties, copies and several
+    ranks in 2 and 3 objectives, so that another moocore's C signature or rank convention
+    falls back to the public function instead of ranking wrongly."""
+    if _C_PARETO_RANK is None:
+        return False
+    rng = np.random.default_rng(0)
+    try:
+        for m in (2, 3):
+            F = np.ascontiguousarray(rng.integers(0, 5, size=(40, m)).astype(float))
+            if not np.array_equal(_c_pareto_rank(F), pareto_rank(F)):
+                return False
+    except Exception:  # a changed signature (cffi's TypeError) or anything else
+        return False
+    return True
+
+
+_C_PARETO_RANK_OK = _c_kernel_agrees()
+
+
+def _pareto_rank(F: np.ndarray) -> np.ndarray:
+    """``moocore.pareto_rank(F)`` for a float64 F (n, m): the same C call on the same
+    numbers, without the wrapper's argument handling (``maximise`` parsing and conversions,
+    half of its time on the planner's fronts of 50-100 points). Any case the wrapper
+    treats specially (fewer than 2 or more than DIMENSION_MAX objectives, another dtype or
+    shape) goes to moocore's function itself."""
+    if (
+        not _C_PARETO_RANK_OK
+        or F.ndim != 2
+        or F.dtype != np.float64
+        or not 2 <= F.shape[1] <= _DIMENSION_MAX
+    ):
+        return pareto_rank(F)
+    return _c_pareto_rank(np.ascontiguousarray(F))
 
 
 def _finite_stand_ins(F: np.ndarray) -> np.ndarray:
