@@ -6,7 +6,6 @@ unscented variant (`BiasUKF`) with the same interface.
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,7 +188,13 @@ class BiasEKF:
             raise ValueError(f"{name}: x and P must be finite")
         if not is_spd(self.P):
             raise ValueError(f"{name}: P must be symmetric positive definite (3x3)")
-        if isinstance(self.R, bool) or not isinstance(self.R, numbers.Real):
+        # a real number (Python, numpy, or a 0-d array of one); not a bool or a string
+        if (
+            isinstance(self.R, bool | np.bool_ | str | bytes)
+            or np.ndim(self.R) != 0
+            or not np.issubdtype(np.asarray(self.R).dtype, np.number)
+            or np.iscomplexobj(self.R)
+        ):
             raise TypeError(f"{name}: R must be a positive variance [rad²], got {self.R!r}")
         if not (np.isfinite(self.R) and self.R > 0):
             raise ValueError(f"{name}: R must be a positive variance [rad²], got {self.R}")
