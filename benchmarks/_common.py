@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavobs._io import atomic_write_text
+from uavobs._io import atomic_write_text, check_not_folders
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -45,7 +45,7 @@ def machine_lines(command: Sequence[str] | str | None = None) -> list[str]:
     return [
         f"command: {command}  (cwd {ROOT})",
         f"platform: {platform.platform()}",
-        f"cpu: {cpu}; nproc: {os.cpu_count()}; load average at start: {load}",
+        f"cpu: {cpu}; nproc: {os.cpu_count()}; load average (1, 5, 15 min) when written: {load}",
         f"python {platform.python_version()}, numpy {np.__version__}, pymoo {pymoo.__version__}; "
         + ", ".join(f"{k}={v}" for k, v in threads.items()),
         f"date: {_dt.datetime.now(_dt.UTC).strftime('%Y-%m-%dT%H:%M:%SZ')}",
@@ -103,9 +103,12 @@ def run_recorded(main: Callable[[], object]) -> object:
     ``main`` has returned: a run that fails or is killed writes nothing, where a shell
     redirection would leave half a file.
     """
-    ap = argparse.ArgumentParser(add_help=False)
+    # no abbreviations: "--o" must stay the script's own option (e.g. --objective)
+    ap = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     ap.add_argument("--out", default=None)
     known, rest = ap.parse_known_args(sys.argv[1:])
+    if known.out is not None:
+        check_not_folders([known.out], "--out")  # refused now, not after the run
     script = Path(sys.argv[0]).resolve()
     try:
         shown = script.relative_to(ROOT).as_posix()

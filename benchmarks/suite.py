@@ -351,7 +351,7 @@ def run_suite(
             cloudpickle.register_pickle_by_value(sys.modules[__name__])
         path = str(Path(__file__).resolve())
         rows = []
-        # in task order, as they finish in that order
+        # in task order: joblib's generator yields in submission order, whatever finishes first
         for row in Parallel(n_jobs=jobs, return_as="generator")(
             delayed(_run_in_worker)(path, p, a, s, n_eval, pop_size) for p, a, s in tasks
         ):

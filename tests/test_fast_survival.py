@@ -339,3 +339,9 @@ def test_direct_pareto_rank_call_equals_moocores_function():
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(_survival, "_C_PARETO_RANK", changed_signature)
         assert not _survival._c_kernel_agrees()
+
+    import moocore
+
+    with pytest.MonkeyPatch.context() as mp:  # a moocore it was not written against
+        mp.setattr(moocore, "__version__", "0.4.0")
+        assert not _survival._c_kernel_agrees()

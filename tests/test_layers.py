@@ -1,10 +1,11 @@
-"""DESIGN.md's one-way data flow, checked on the source: no module imports a higher layer
+"""docs/DESIGN.md's one-way data flow, checked on the source: no module imports a higher layer
 (imports inside functions included), the model modules load no pymoo, and nothing below
 the CLI prints or parses arguments."""
 
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -62,7 +63,17 @@ def _imports(path: Path) -> list[tuple[int, str]]:
     """(line, module relative to the package) of every uavobs import in ``path`` that runs."""
     out = []
     for node in _runtime_nodes(ast.parse(path.read_text(), str(path))):
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+        if isinstance(node, ast.ImportFrom) and node.level > 0:
+            # a relative import, resolved against this module's package
+            package = _module_name(path).split(".")
+            if path.name != "__init__.py":
+                package = package[:-1]
+            base = package[: len(package) - (node.level - 1)]
+            if node.module:
+                out.append((node.lineno, ".".join([*base, node.module])))
+            else:
+                out += [(node.lineno, ".".join([*base, a.name])) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module:
             if node.module == "uavobs":
                 out += [(node.lineno, alias.name) for alias in node.names]
             elif node.module.startswith("uavobs."):
@@ -104,12 +115,24 @@ def test_no_module_imports_a_higher_layer():
 
 @pytest.mark.parametrize("module", MODEL)
 def test_model_modules_load_no_pymoo(module):
+    # the tree under test, not whatever uavobs the interpreter would find (an editable
+    # install of another checkout)
     code = (
-        f"import sys, uavobs.{module}; "
+        f"import sys, uavobs, uavobs.{module}; print(uavobs.__file__); "
         "print(sorted({m.split('.')[0] for m in sys.modules} & {'pymoo', 'casadi', 'matplotlib'}))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    env = {**os.environ, "PYTHONPATH": str(ROOT.parent)}
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+        cwd=ROOT.parent,
+    )
+    file, loaded = out.stdout.strip().splitlines()
+    assert Path(file).resolve().is_relative_to(ROOT)
+    assert loaded == "[]"
 
 
 def test_nothing_below_the_cli_prints_or_parses_arguments():

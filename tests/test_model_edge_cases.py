@@ -275,6 +275,15 @@ def test_bad_public_inputs_raise_errors_that_name_the_field():
     )
     f2 = F[:, 1]
     assert np.all(np.isfinite(f2))
+    # inf is "no cap", as before; a 0-d array is its number
+    F_inf = StepProblem(*args, objective="separation", separation_cap=math.inf).evaluate(
+        X, return_values_of=["F"]
+    )
+    np.testing.assert_array_equal(F_inf, F)
+    assert (
+        StepProblem(*args, objective="separation", separation_cap=np.array(50.0)).separation_cap
+        == 50.0
+    )
     with pytest.raises(TypeError, match=r"rng: must be a numpy.random.Generator"):
         CompoundEyeSamples.draw(0, 5)
     with pytest.raises(TypeError, match=r"scenarios: must be a mapping of names to Scenarios"):
@@ -284,8 +293,15 @@ def test_bad_public_inputs_raise_errors_that_name_the_field():
     kw = dict(samples=samples, process_std=3.0, bearing_std=0.01)
     with pytest.raises(ValueError, match=r"origin: must be a finite \(x, y\) position \[m\]"):
         MMDObservability(np.zeros(3), np.ones(2), **kw)
-    with pytest.raises(TypeError, match=r"target: must be a finite \(x, y\) position"):
-        MMDObservability(np.zeros(2), ["a", "b"], **kw)
+    for bad in (["a", "b"], ["20", "20"], [True, False], [1j, 2]):  # numeric strings too
+        with pytest.raises(TypeError, match=r"target: must be a finite \(x, y\) position"):
+            MMDObservability(np.zeros(2), bad, **kw)
+    # any array of two numbers is a position, as before
+    obs = MMDObservability(np.zeros((1, 2)), np.array([[1.0], [2.0]]), **kw)
+    assert obs.origin.shape == obs.target.shape == (2,) and obs.target.tolist() == [1.0, 2.0]
+    # the legacy RandomState draws as before
+    legacy = CompoundEyeSamples.draw(np.random.RandomState(0), 4)
+    assert legacy.position_noise.shape == (4, 2)
     with pytest.raises(TypeError, match=r"BiasEKF: x must be 3 numbers"):
         BiasEKF(x="abc", P=np.eye(3), R=1e-4)
     with pytest.raises(TypeError, match=r"BiasEKF: R must be a positive variance \[rad²\]"):

@@ -372,3 +372,23 @@ def test_run_recorded_tees_and_writes_only_a_finished_run(common, tmp_path, monk
     monkeypatch.setattr(sys, "argv", ["benchmarks/x.py"])
     common.run_recorded(main)
     assert [f.name for f in tmp_path.iterdir()] == ["x.txt"]
+
+
+def test_run_recorded_leaves_abbreviations_and_refuses_a_folder_first(
+    common, tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    seen = []
+
+    def main():
+        seen.append(list(sys.argv))
+
+    # "--o" is an abbreviation of the script's own --objective, not of --out
+    monkeypatch.setattr(sys, "argv", ["x.py", "--o", "mmd"])
+    common.run_recorded(main)
+    assert seen == [["x.py", "--o", "mmd"]] and list(tmp_path.iterdir()) == []
+    # a folder as --out is refused before the run, not after it
+    monkeypatch.setattr(sys, "argv", ["x.py", "--out", str(tmp_path)])
+    with pytest.raises(ValueError, match="--out"):
+        common.run_recorded(main)
+    assert len(seen) == 1

@@ -46,41 +46,58 @@ def check_real(
     low: float = -math.inf,
     high: float = math.inf,
     low_open: bool = False,
+    allow_inf: bool = False,
 ) -> float:
-    """Return ``value`` as a finite float in [low, high] ((low, high] when ``low_open``)."""
+    """Return ``value`` as a finite float in [low, high] ((low, high] when ``low_open``);
+    ``allow_inf`` also takes +inf (where it means "no limit")."""
     if math.isinf(low) and math.isinf(high):
         allowed = "a finite number"
     elif math.isinf(high):
         allowed = f"a finite number {'>' if low_open else '>='} {low:g}"
     else:
         allowed = f"a number in {'(' if low_open else '['}{low:g}, {high:g}]"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if allow_inf:
+        allowed += " or inf"
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value[()]  # a 0-d array of a number: that number
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: must be {allowed}, got {value!r}")
     v = float(value)
+    if allow_inf and v == math.inf:
+        return v
     if not math.isfinite(v) or v < low or v > high or (low_open and v == low):
         raise ValueError(f"{name}: must be {allowed}, got {value!r}")
     return v
 
 
-def check_array(name: str, value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+def check_array(
+    name: str, value: Any, shape: tuple[int, ...], what: str, reshape: bool = False
+) -> np.ndarray:
     """Return ``value`` as a finite float array of ``shape``, else raise naming ``name``.
 
     ``what`` says what is expected, e.g. "a finite (x, y) position [m]". Values that are no
-    numbers (strings, objects) raise TypeError; a wrong shape or a non-finite value
-    ValueError; numpy's own messages would name no field.
+    real numbers (strings, even numeric ones, bools, complex, objects) raise TypeError; a
+    wrong shape or a non-finite value ValueError; numpy's own messages would name no field.
+    ``reshape``: any array of as many numbers is taken, reshaped to ``shape``.
     """
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+        raw = np.asarray(value)
+    except (TypeError, ValueError):  # ragged nested sequences
         raise TypeError(f"{name}: must be {what}, got {value!r}") from None
+    if raw.dtype.kind not in "iuf":
+        raise TypeError(f"{name}: must be {what}, got {value!r}")
+    arr = raw.astype(float)
+    if reshape and arr.size == math.prod(shape):
+        arr = arr.reshape(shape)
     if arr.shape != shape or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: must be {what}, got {value!r}")
     return arr
 
 
-def check_generator(name: str, value: Any) -> np.random.Generator:
-    """Return ``value`` if it is a ``numpy.random.Generator``, else raise TypeError."""
-    if not isinstance(value, np.random.Generator):
+def check_generator(name: str, value: Any) -> np.random.Generator | np.random.RandomState:
+    """Return ``value`` if it is a numpy random generator (a ``Generator``, or the legacy
+    ``RandomState``, which draws the same way here), else raise TypeError."""
+    if not isinstance(value, np.random.Generator | np.random.RandomState):
         raise TypeError(
             f"{name}: must be a numpy.random.Generator (numpy.random.default_rng(seed)), "
             f"got {type(value).__name__}"

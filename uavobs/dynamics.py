@@ -28,7 +28,7 @@ def nominal_position(
     x = p[0] + V * np.cos(theta) * dt
     y = p[1] + V * np.sin(theta) * dt
     # np.stack([x, y], axis=-1) (x and y have the broadcast shape), written in place
-    p_next = np.empty(np.shape(x) + (2,))
+    p_next = np.empty(np.shape(x) + (2,), dtype=np.result_type(x, y))
     p_next[..., 0] = x
     p_next[..., 1] = y
     return p_next, np.asarray(theta)

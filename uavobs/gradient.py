@@ -74,6 +74,20 @@ __all__ = [
     "epsilon_front",
 ]
 
+_MOVED = {"front_quality", "local_optima_rate", "states_from_run"}
+
+
+def __getattr__(name: str) -> Any:
+    # moved to uavobs.gradient_checks (above simulation and metrics, which they use): say
+    # where, rather than a bare AttributeError (importing them here would point upward)
+    if name in _MOVED:
+        raise AttributeError(
+            f"uavobs.gradient.{name} moved to uavobs.gradient_checks.{name} "
+            f"(from uavobs.gradient_checks import {name})"
+        )
+    raise AttributeError(f"module 'uavobs.gradient' has no attribute {name!r}")
+
+
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses counted as a success; every other status is a solver failure."""
 
@@ -240,7 +254,9 @@ class StepModel:
         objective = resolve_objective(objective)
         self.scenario = scenario
         self.objective = objective
-        self.separation_cap = check_real("separation_cap", separation_cap, 0.0, low_open=True)
+        self.separation_cap = check_real(
+            "separation_cap", separation_cap, 0.0, low_open=True, allow_inf=True
+        )
         self.j_cap = float(j_cap)
         # the numpy series' settings (MMDObservability tol, p_max), which params() checks
         self.series_tol = float(series_tol)

@@ -268,16 +268,6 @@ def _order_table_cached(tol: float, p_max: int) -> np.ndarray:
     return table
 
 
-@functools.lru_cache(maxsize=16)
-def _beyond_order(p_max: int) -> np.ndarray:
-    """beyond[q - 1, k] = k >= q for series orders q = 1..p_max and columns k < p_max: the
-    moments a candidate of order q leaves out (read-only, built once per p_max)."""
-    k = np.arange(p_max)
-    table = k[None, :] >= k[:, None] + 1
-    table.flags.writeable = False
-    return table
-
-
 @functools.lru_cache(maxsize=256)
 def _moment_scale(m: int, p: int) -> np.ndarray:
     """1 / (m sqrt(k!)) for k < p, by `MMDObservability._moments`' cumulative product
@@ -355,8 +345,9 @@ class MMDObservability:
         check_real("tol", tol, 0.0, low_open=True)
         check_int("p_max", p_max, 1)
         check_real("cap", cap, 0.0, low_open=True)
-        self.origin = check_array("origin", origin, (2,), "a finite (x, y) position [m]")
-        self.target = check_array("target", target, (2,), "a finite (x, y) position [m]")
+        # any array of 2 numbers, as before (a (1, 2) or (2, 1) position included)
+        self.origin = check_array("origin", origin, (2,), "a finite (x, y) position [m]", True)
+        self.target = check_array("target", target, (2,), "a finite (x, y) position [m]", True)
         self.samples = samples
         self.process_std = np.broadcast_to(np.asarray(process_std, dtype=float), (2,)).copy()
         self.bearing_std = float(bearing_std)
@@ -522,7 +513,9 @@ class MMDObservability:
                 # no O(1) kernel means cancel, so the value keeps its relative precision
                 # down to the J-hat cap, where kxx + kyy - 2 kxy loses ~eps / MMD_b²
                 np.subtract(self._A[:p], self._moments(v, p), out=Dp)
-                Dp[_beyond_order(self._p_max)[p_own - 1, :p]] = 0.0
+                # the moments beyond each candidate's own order (n x p, built per call: a
+                # cached p_max x p_max table would grow with p_max, which has no bound)
+                Dp[np.arange(p)[None, :] >= p_own[:, None]] = 0.0
                 np.multiply(Dp, Dp, out=Dp)
                 if n_series == n:
                     out = np.add.reduce(D, axis=1)

@@ -204,15 +204,19 @@ def _c_pareto_rank(F: np.ndarray) -> np.ndarray:
 
 
 def _c_kernel_agrees() -> bool:
-    """The direct call is moocore's private interface (checked on moocore 0.3.2): used only
-    if it gives moocore.pareto_rank's own answer on fronts with ties, copies and several
-    ranks in 2 and 3 objectives, so that another moocore's C signature or rank convention
-    falls back to the public function instead of ranking wrongly."""
-    if _C_PARETO_RANK is None:
-        return False
+    """The direct call is moocore's private interface (written against moocore 0.3.2): used
+    only on a moocore 0.3.x, and only if it gives moocore.pareto_rank's own answer on fronts
+    with ties, copies and several ranks in 2, 3 and 4 objectives, so that another moocore's
+    C signature, rank convention or wrapper falls back to the public function instead of
+    ranking wrongly. (Finite fronts only: moocore 0.3.2 itself can crash on non-finite
+    3-objective fronts, which `NonDominatedFronts` maps to finite stand-ins first.)"""
+    import moocore
+
+    if _C_PARETO_RANK is None or not str(getattr(moocore, "__version__", "")).startswith("0.3."):
+        return False  # a moocore this was not written against: its public function
     rng = np.random.default_rng(0)
     try:
-        for m in (2, 3):
+        for m in (2, 3, 4):
             F = np.ascontiguousarray(rng.integers(0, 5, size=(40, m)).astype(float))
             if not np.array_equal(_c_pareto_rank(F), pareto_rank(F)):
                 return False

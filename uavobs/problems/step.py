@@ -159,7 +159,9 @@ class StepProblem(Problem):
         self.covariance = covariance
         self.objective = objective
         # a NaN cap would make f2 NaN everywhere, a negative one switch the cap off
-        self.separation_cap = check_real("separation_cap", separation_cap, 0.0, low_open=True)
+        self.separation_cap = check_real(
+            "separation_cap", separation_cap, 0.0, low_open=True, allow_inf=True
+        )
         self.bearing_now = float(bearing(position, target_estimate))
         if samples is None and not isinstance(seed, np.random.SeedSequence | np.random.Generator):
             check_int("seed", seed, 0, allow_none=True)  # numpy's own errors name no field
