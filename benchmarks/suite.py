@@ -420,6 +420,8 @@ def summarize(df: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
     (``p_holm``/``sign_holm``, ``p50_holm``/``sign50_holm``). When ``baseline`` is absent
     from ``df``, the p values are NaN and the signs empty.
     """
+    if "igd_50" not in df.columns:  # a table written before the equal-size IGD existed
+        df = df.assign(igd_50=np.nan, n_points_50=np.nan)
     rows = []
     for (prob, algo), g in df.groupby(["problem", "algorithm"], sort=False):
         row: dict[str, Any] = {
