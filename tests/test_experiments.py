@@ -146,7 +146,9 @@ def test_cached_cell_of_another_scenario_under_the_same_name_is_refused(tmp_path
         {"paper": Scenario.paper().replace(r_safe=80.0)}, {"g": PLANNERS["grid_sep"]}, [0], 2
     )
     assert other[0].key == cells[0].key and other[0].fingerprint != cells[0].fingerprint
-    with pytest.raises(ValueError, match="computed for another scenario, planner or step count"):
+    with pytest.raises(
+        ValueError, match="computed for another scenario, planner, seed or step count"
+    ):
         run_sweep(other, tmp_path)
 
 
@@ -309,3 +311,96 @@ def test_a_dask_sweep_without_dask_says_how_to_install_it(tmp_path, monkeypatch)
     err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert err.returncode == 1, err.stderr
     assert err.stderr.strip().splitlines() == [f"uavobs: error: {message}"]
+
+
+class BoomPlanner:
+    """A planner that fails at step 1 (with an error that pickles, or one that does not)."""
+
+    def __init__(self, unpicklable: bool = False) -> None:
+        self.unpicklable = unpicklable
+
+    def plan(self, state):
+        from uavobs.planners import GridPlanner
+
+        if state.k == 1:
+            raise UnpicklableError("x", "y") if self.unpicklable else RuntimeError("boom")
+        return GridPlanner("separation", n=5).plan(state)
+
+    def describe(self):
+        return {"planner": "boom"}
+
+
+class UnpicklableError(Exception):
+    def __init__(self, a, b):  # pickle calls it with one argument: cannot rebuild it
+        super().__init__(f"{a}/{b}")
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_an_error_in_a_cell_names_the_cell(tmp_path, jobs):
+    good = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
+    bad = cells_for(
+        {"paper": Scenario.paper()},
+        {
+            "boom": {"kind": "test_experiments:BoomPlanner"},
+            "odd": {"kind": "test_experiments:BoomPlanner", "unpicklable": True},
+        },
+        [3],
+        steps=3,
+    )
+    with pytest.raises(RuntimeError) as info:
+        run_sweep(good + bad[:1], tmp_path, jobs=jobs)
+    assert "boom" in str(info.value)
+    assert "in cell paper__boom__seed3__steps3" in info.value.__notes__
+    if jobs == 1:  # in order: the good cell was saved before (with workers it may not be)
+        assert load_results(good, tmp_path)
+    # an error that would not survive the trip back from a worker: its type and message
+    with pytest.raises(RuntimeError, match=r"UnpicklableError: x/y") as info:
+        run_sweep(bad[1:], tmp_path, jobs=jobs)
+    assert info.value.__notes__ == ["in cell paper__odd__seed3__steps3"]
+
+
+def test_results_of_unknown_origin_are_recomputed_not_reused(tmp_path):
+    import json
+
+    cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
+    run_sweep(cells, tmp_path)
+    base = cell_path(tmp_path, cells[0])
+    # another spec under the same names: load_results refuses it as run_sweep does
+    other = cells_for(
+        {"paper": Scenario.paper()}, {"g": {**PLANNERS["grid_sep"], "n": 5}}, [0], steps=2
+    )
+    with pytest.raises(ValueError, match="computed for another scenario, planner, seed"):
+        load_results(other, tmp_path)
+    # no cell fingerprint (a plain Run.save) or a "meta" that is no mapping: not reused
+    for meta in (lambda m: m.pop("cell_fingerprint"), None):
+        doc = json.loads(open(base + ".json").read())
+        if meta is None:
+            doc["meta"] = None
+        else:
+            meta(doc["meta"])
+        with open(base + ".json", "w") as fh:
+            json.dump(doc, fh)
+        with pytest.raises(ValueError, match="not known to be cell"):
+            load_results(cells, tmp_path)
+        run_sweep(cells, tmp_path)  # recomputed and replaced
+        assert load_results(cells, tmp_path)[cells[0].key].meta["cell_fingerprint"]
+    # a missing result says what to do
+    os.remove(base + ".npz")
+    with pytest.raises(FileNotFoundError, match="run run_sweep"):
+        load_results(cells, tmp_path)
+
+
+def test_a_second_sweep_into_the_same_folder_is_refused_and_stale_temporaries_go(tmp_path):
+    from uavobs.experiments import _sweep_lock
+
+    cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
+    stale = tmp_path / f".{cells[0].key}.npz.abc123.tmp"  # left by a killed save
+    stale.write_bytes(b"half")
+    unrelated = tmp_path / ".notes.txt.tmp"
+    unrelated.write_text("mine")
+    with _sweep_lock(str(tmp_path)):
+        with pytest.raises(BlockingIOError, match="another sweep is writing into"):
+            run_sweep(cells, tmp_path)
+    run_sweep(cells, tmp_path)  # the lock is released: runs, and removes the stale file
+    assert not stale.exists() and unrelated.exists()
+    assert load_results(cells, tmp_path)

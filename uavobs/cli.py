@@ -454,6 +454,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, signal.SIG_DFL if old_term is None else old_term)
 
 
+def _message(exc: BaseException) -> str:
+    """The error's text on one line, with its notes (e.g. the sweep cell it happened in)."""
+    text = " ".join([str(exc), *(f"({n})" for n in getattr(exc, "__notes__", ()))])
+    return " ".join(text.split())
+
+
 def _main(argv: Sequence[str] | None) -> int:
     parser = _build_parser()
     try:
@@ -474,15 +480,15 @@ def _main(argv: Sequence[str] | None) -> int:
             return _cmd_reproduce(a)
         raise UsageError(f"unknown command {a.command!r}")
     except LinAlgError as exc:  # a ValueError to numpy, but a numerical failure, not input
-        print(f"uavobs: error: numerical failure: {exc}", file=sys.stderr)
+        print(f"uavobs: error: numerical failure: {_message(exc)}", file=sys.stderr)
         return 1
     except (UsageError, ValueError) as exc:  # bad input; anything else is a bug: traceback
-        print(f"uavobs: error: {exc}", file=sys.stderr)
+        print(f"uavobs: error: {_message(exc)}", file=sys.stderr)
         return 2
     # the machine, not the input (a full disk, a vanished folder, an optional package that is
     # missing), or a numerical failure of the run (FilterDivergence)
     except (OSError, ArithmeticError, ImportError) as exc:  # ImportError: an optional package
-        print(f"uavobs: error: {exc}", file=sys.stderr)
+        print(f"uavobs: error: {_message(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("uavobs: interrupted", file=sys.stderr)

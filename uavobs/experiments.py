@@ -11,12 +11,14 @@ folder.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import os
 import re
-from collections.abc import Callable, Iterable, Mapping
+import uuid
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -272,18 +274,28 @@ def cell_path(out_dir: str | os.PathLike, cell: Cell) -> str:
 
 
 def _done(out_dir: str, cell: Cell) -> bool:
-    """True when the cell's result is saved and complete; ValueError if it is another cell's."""
+    """True when the cell's result is saved, complete and known to be this cell's.
+
+    False (the cell is recomputed and the files replaced) when either file is missing or
+    unreadable, when the .json records no digest of its .npz (a save from before digests)
+    or no cell fingerprint (a plain `Run.save`, or a save from before fingerprints): what
+    such a result was computed for cannot be told. ValueError when it is another cell's
+    (another scenario, planner, seed or step count under the same names).
+    """
     from uavobs.simulation import Run
 
     base = cell_path(out_dir, cell)
     doc = Run.saved_metadata(base)
-    if doc is None:
+    if doc is None or "npz_sha256" not in doc:
         return False
-    saved = doc.get("meta", {}).get("cell_fingerprint")
-    if saved is not None and saved != cell.fingerprint:
+    meta = doc.get("meta")
+    saved = meta.get("cell_fingerprint") if isinstance(meta, dict) else None
+    if saved is None:
+        return False
+    if saved != cell.fingerprint:
         raise ValueError(
-            f"{base}.json: computed for another scenario, planner or step count under the "
-            f"same names as cell {cell.key}; use another output folder or remove the file"
+            f"{base}.json: computed for another scenario, planner, seed or step count under "
+            f"the same names as cell {cell.key}; use another output folder or remove the file"
         )
     return True
 
@@ -311,8 +323,44 @@ def run_cell(cell: Cell, out_dir: str) -> str:
     return cell_path(out_dir, cell)
 
 
+def _in_cell(cell: Cell, exc: BaseException) -> BaseException:
+    """``exc`` with the cell named in a note (kept through pickling, shown by the CLI), or,
+    when it would not survive the trip back from a worker process, a RuntimeError of the
+    same message naming its type and the cell."""
+    import pickle
+
+    exc.add_note(f"in cell {cell.key}")
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        plain = RuntimeError(f"{type(exc).__name__}: {exc}")
+        plain.add_note(f"in cell {cell.key}")
+        return plain
+    return exc
+
+
+def _compute_named(cell: Cell) -> Run:
+    """`compute_cell` whose error names the cell (what a dask worker runs)."""
+    try:
+        return compute_cell(cell)
+    except Exception as exc:
+        raise _in_cell(cell, exc) from None
+
+
+def _run_named(cell: Cell, out_dir: str) -> str:
+    """`run_cell` whose error names the cell (what a local worker runs)."""
+    try:
+        return run_cell(cell, out_dir)
+    except Exception as exc:
+        raise _in_cell(cell, exc) from None
+
+
 DASK_MISSING = 'scheduler: a dask cluster needs dask.distributed: pip install "uavobs[dask]"'
 """The ImportError of a ``scheduler`` sweep without dask installed (the CLI says it in one line)."""
+
+
+def _uuid() -> str:
+    return uuid.uuid4().hex[:8]
 
 
 def _dask_client():
@@ -339,6 +387,13 @@ def run_sweep(
     workers save their own cells; a dask worker sends its run back and this process saves
     it, so the cluster's workers need not share this machine's file system (each needs
     uavobs installed, and a planner class given as "module:Class" importable).
+
+    A saved cell is reused only when it is known to be this cell's (`load_results` checks
+    the same); the sweep holds a lock on ``out_dir`` (`LOCK_NAME`), so a second sweep into
+    the same folder is refused while one runs (BlockingIOError); temporary files that a
+    killed save of a cell left are removed before it is recomputed. An error in a cell is
+    raised with the cell's key in a note (``exc.__notes__``), after the cells finished
+    before it were saved; ``jobs`` is not used with a ``scheduler``.
     """
     jobs = _int_in("jobs", jobs, 1, MAX_JOBS, f"an integer in [1, {MAX_JOBS}]")
     if scheduler is not None:
@@ -348,12 +403,66 @@ def run_sweep(
                 "scheduler: must be an address host:port or tcp://host:port with a port in "
                 f"[1, 65535], or None for local processes, got {scheduler!r}"
             )
-        Client, as_completed = _dask_client()  # before any work: dask may not be installed
+        _dask_client()  # before any work: dask may not be installed
     out_dir = os.fspath(out_dir)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise ValueError(f"out_dir: must be a directory, {out_dir} is a file")
     os.makedirs(out_dir, exist_ok=True)
+    with _sweep_lock(out_dir):
+        return _run_sweep_locked(cells, out_dir, jobs, scheduler, progress)
+
+
+LOCK_NAME = ".uavobs-sweep.lock"
+"""The file in a sweep's ``out_dir`` that `run_sweep` holds an exclusive lock on."""
+
+
+@contextlib.contextmanager
+def _sweep_lock(out_dir: str) -> Iterator[None]:
+    """Hold an exclusive advisory lock on ``out_dir`` for one sweep: a second sweep into the
+    same folder is refused (BlockingIOError, an OSError) instead of computing the same cells
+    twice, or another spec's cells under the same names, while the first one writes them.
+    Without ``fcntl`` (Windows) nothing is locked."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover
+        yield
+        return
+    with open(os.path.join(out_dir, LOCK_NAME), "a+b") as fh:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise BlockingIOError(
+                f"out_dir: another sweep is writing into {out_dir}; wait for it to end, or "
+                "use another folder"
+            ) from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+
+
+def _remove_stale_temporaries(out_dir: str, cells: list[Cell]) -> None:
+    """Remove the hidden temporary files that a killed save of these cells left (written by
+    `uavobs._io` as ".<name>.<random>.tmp"; with the folder locked none is being written)."""
+    names = {f"{c.key}{ext}" for c in cells for ext in (".json", ".npz")}
+    for entry in os.scandir(out_dir):
+        n = entry.name
+        if n.startswith(".") and n.endswith(".tmp") and n[1:].rsplit(".", 2)[0] in names:
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+
+
+def _run_sweep_locked(
+    cells: list[Cell],
+    out_dir: str,
+    jobs: int,
+    scheduler: str | None,
+    progress: Callable[[int, int], None] | None,
+) -> list[str]:
+    if scheduler is not None:
+        Client, as_completed = _dask_client()
     todo = [c for c in cells if not _done(out_dir, c)]
+    _remove_stale_temporaries(out_dir, todo)
     n_total, n_done = len(cells), len(cells) - len(todo)
     if progress is not None:
         progress(n_done, n_total)
@@ -367,7 +476,12 @@ def run_sweep(
                     f"scheduler: cannot connect to {scheduler!r} ({exc})"
                 ) from None
             with client:
-                futures = client.map(compute_cell, todo, pure=False)
+                futures = client.map(
+                    _compute_named,
+                    todo,
+                    pure=False,
+                    key=[f"uavobs-{c.key}-{_uuid()}" for c in todo],
+                )
                 cell_of = dict(zip(futures, todo, strict=True))
                 for fut in as_completed(futures):
                     # saved here, by the client: the workers need not see out_dir
@@ -378,7 +492,7 @@ def run_sweep(
                         progress(n_done, n_total)
         elif jobs == 1:
             for c in todo:
-                run_cell(c, out_dir)
+                _run_named(c, out_dir)
                 n_done += 1
                 if progress is not None:
                     progress(n_done, n_total)
@@ -386,7 +500,7 @@ def run_sweep(
             from joblib import Parallel, delayed
 
             par = Parallel(n_jobs=jobs, return_as="generator_unordered", backend="loky")
-            for _ in par(delayed(run_cell)(c, out_dir) for c in todo):
+            for _ in par(delayed(_run_named)(c, out_dir) for c in todo):
                 n_done += 1
                 if progress is not None:
                     progress(n_done, n_total)
@@ -394,7 +508,26 @@ def run_sweep(
 
 
 def load_results(cells: list[Cell], out_dir: str | os.PathLike) -> dict[str, Any]:
-    """Load the saved run of every cell, keyed by ``cell.key``."""
+    """Load the saved run of every cell, keyed by ``cell.key``.
+
+    Each must be this cell's (`run_sweep`'s check): a missing or incomplete result is a
+    FileNotFoundError, one computed for another cell or with no cell fingerprint a
+    ValueError, rather than another spec's run returned under this cell's name.
+    """
     from uavobs.simulation import Run
 
-    return {c.key: Run.load(cell_path(out_dir, c)) for c in cells}
+    out_dir = os.fspath(out_dir)
+    runs = {}
+    for c in cells:
+        base = cell_path(out_dir, c)
+        if not _done(out_dir, c):  # raises for another cell's
+            if Run.is_complete(base):
+                raise ValueError(
+                    f"{base}.json: not known to be cell {c.key}'s (no cell fingerprint, or no "
+                    "digest of its .npz); run_sweep(cells, out_dir) recomputes it"
+                )
+            raise FileNotFoundError(
+                f"{base}: no complete result of cell {c.key}; run run_sweep(cells, out_dir) first"
+            )
+        runs[c.key] = Run.load(base)
+    return runs
