@@ -354,8 +354,14 @@ def test_an_error_in_a_cell_names_the_cell(tmp_path, jobs):
     if jobs == 1:  # in order: the good cell was saved before (with workers it may not be)
         assert load_results(good, tmp_path)
     # an error that would not survive the trip back from a worker: its type and message
-    with pytest.raises(RuntimeError, match=r"UnpicklableError: x/y") as info:
+    # (in this process it is raised as it is; a worker whose pickling was extended, as
+    # distributed's tblib does, may send it whole)
+    with pytest.raises((RuntimeError, UnpicklableError), match="x/y") as info:
         run_sweep(bad[1:], tmp_path, jobs=jobs)
+    if jobs == 1:
+        assert type(info.value) is UnpicklableError
+    elif type(info.value) is RuntimeError:
+        assert str(info.value) == "UnpicklableError: x/y"
     assert info.value.__notes__ == ["in cell paper__odd__seed3__steps3"]
 
 

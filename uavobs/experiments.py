@@ -323,13 +323,15 @@ def run_cell(cell: Cell, out_dir: str) -> str:
     return cell_path(out_dir, cell)
 
 
-def _in_cell(cell: Cell, exc: BaseException) -> BaseException:
-    """``exc`` with the cell named in a note (kept through pickling, shown by the CLI), or,
-    when it would not survive the trip back from a worker process, a RuntimeError of the
-    same message naming its type and the cell."""
+def _in_cell(cell: Cell, exc: BaseException, crossing: bool) -> BaseException:
+    """``exc`` with the cell named in a note (kept through pickling, shown by the CLI). When
+    it must cross to another process (``crossing``) and would not survive the trip, a
+    RuntimeError of the same message naming its type and the cell instead."""
     import pickle
 
     exc.add_note(f"in cell {cell.key}")
+    if not crossing:
+        return exc
     try:
         pickle.loads(pickle.dumps(exc))
     except Exception:
@@ -344,15 +346,16 @@ def _compute_named(cell: Cell) -> Run:
     try:
         return compute_cell(cell)
     except Exception as exc:
-        raise _in_cell(cell, exc) from None
+        raise _in_cell(cell, exc, crossing=True) from None
 
 
-def _run_named(cell: Cell, out_dir: str) -> str:
-    """`run_cell` whose error names the cell (what a local worker runs)."""
+def _run_named(cell: Cell, out_dir: str, crossing: bool = True) -> str:
+    """`run_cell` whose error names the cell (what a local worker runs; ``crossing=False``
+    in this process)."""
     try:
         return run_cell(cell, out_dir)
     except Exception as exc:
-        raise _in_cell(cell, exc) from None
+        raise _in_cell(cell, exc, crossing) from None
 
 
 DASK_MISSING = 'scheduler: a dask cluster needs dask.distributed: pip install "uavobs[dask]"'
@@ -492,7 +495,7 @@ def _run_sweep_locked(
                         progress(n_done, n_total)
         elif jobs == 1:
             for c in todo:
-                _run_named(c, out_dir)
+                _run_named(c, out_dir, crossing=False)
                 n_done += 1
                 if progress is not None:
                     progress(n_done, n_total)
