@@ -2,6 +2,7 @@ import csv
 
 import pytest
 
+from uavobs import cli
 from uavobs.cli import main
 
 
@@ -250,3 +251,10 @@ def test_python_dash_m_and_the_negative_value_hint():
         "with '-' is given as --bearing-std=VALUE)\n"
     )
     assert main(["map", "--bearing-std=-inf"]) == 2
+
+
+def test_error_line_carries_the_notes_on_one_line():
+    exc = RuntimeError("boom\nsecond line")
+    exc.add_note("in cell paper__g__seed0")
+    assert cli._message(exc) == "boom second line (in cell paper__g__seed0)"
+    assert cli._message(ValueError("plain")) == "plain"
