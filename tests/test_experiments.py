@@ -410,3 +410,16 @@ def test_a_second_sweep_into_the_same_folder_is_refused_and_stale_temporaries_go
     run_sweep(cells, tmp_path)  # the lock is released: runs, and removes the stale file
     assert not stale.exists() and unrelated.exists()
     assert load_results(cells, tmp_path)
+
+
+def test_a_file_system_without_locks_runs_the_sweep_unlocked(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
+    run_sweep(cells, tmp_path)
+    assert load_results(cells, tmp_path)

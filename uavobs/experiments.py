@@ -424,7 +424,7 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
     """Hold an exclusive advisory lock on ``out_dir`` for one sweep: a second sweep into the
     same folder is refused (BlockingIOError, an OSError) instead of computing the same cells
     twice, or another spec's cells under the same names, while the first one writes them.
-    Without ``fcntl`` (Windows) nothing is locked."""
+    Without ``fcntl`` (Windows), or on a file system that has no locks, nothing is locked."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover
@@ -438,10 +438,15 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
                 f"out_dir: another sweep is writing into {out_dir}; wait for it to end, or "
                 "use another folder"
             ) from None
+        except OSError:  # a file system without locks (some network mounts): unlocked
+            locked = False
+        else:
+            locked = True
         try:
             yield
         finally:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+            if locked:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
 def _remove_stale_temporaries(out_dir: str, cells: list[Cell]) -> None:
