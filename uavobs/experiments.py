@@ -406,13 +406,15 @@ def run_sweep(
                 "scheduler: must be an address host:port or tcp://host:port with a port in "
                 f"[1, 65535], or None for local processes, got {scheduler!r}"
             )
-        _dask_client()  # before any work: dask may not be installed
+        dask = _dask_client()  # before any work: dask may not be installed
+    else:
+        dask = None
     out_dir = os.fspath(out_dir)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise ValueError(f"out_dir: must be a directory, {out_dir} is a file")
     os.makedirs(out_dir, exist_ok=True)
     with _sweep_lock(out_dir):
-        return _run_sweep_locked(cells, out_dir, jobs, scheduler, progress)
+        return _run_sweep_locked(cells, out_dir, jobs, scheduler, dask, progress)
 
 
 LOCK_NAME = ".uavobs-sweep.lock"
@@ -465,10 +467,11 @@ def _run_sweep_locked(
     out_dir: str,
     jobs: int,
     scheduler: str | None,
+    dask: tuple[Any, Any] | None,
     progress: Callable[[int, int], None] | None,
 ) -> list[str]:
-    if scheduler is not None:
-        Client, as_completed = _dask_client()
+    """`run_sweep` with ``out_dir`` locked; ``dask`` is `_dask_client`'s pair when
+    ``scheduler`` is given."""
     todo = [c for c in cells if not _done(out_dir, c)]
     _remove_stale_temporaries(out_dir, todo)
     n_total, n_done = len(cells), len(cells) - len(todo)
@@ -476,6 +479,7 @@ def _run_sweep_locked(
         progress(n_done, n_total)
     if todo:
         if scheduler is not None:
+            Client, as_completed = dask
             try:
                 client = Client(scheduler)
             except (OSError, TimeoutError) as exc:

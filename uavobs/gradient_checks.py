@@ -182,7 +182,6 @@ def local_optima_rate(
     """
     if start not in ("previous", "center", "straight"):
         raise ValueError(f"start: must be 'previous', 'center' or 'straight', got {start!r}")
-    _check_grid_args(n_grid)
     check_grid_n(n_grid, "n_grid")  # the grid is a `control_grid`
     try:
         gap = check_real("gap", gap, 0.0)
