@@ -423,3 +423,126 @@ def test_a_file_system_without_locks_runs_the_sweep_unlocked(tmp_path, monkeypat
     cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
     run_sweep(cells, tmp_path)
     assert load_results(cells, tmp_path)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_errors_continue_runs_every_other_cell_then_raises_them_together(tmp_path, jobs):
+    paper = {"paper": Scenario.paper()}
+    good = cells_for(paper, {"g": PLANNERS["grid_sep"]}, [0, 1], steps=2)
+    bad = cells_for(paper, {"boom": {"kind": "test_experiments:BoomPlanner"}}, [3, 4], steps=3)
+    cells = [bad[1], good[0], bad[0], good[1]]
+    seen = []
+    with pytest.raises(ExceptionGroup) as info:
+        run_sweep(
+            cells, tmp_path, jobs=jobs, errors="continue", progress=lambda d, t: seen.append(d)
+        )
+    group = info.value
+    assert group.message == "2 of 4 cells failed (the others are saved)"
+    # in the order of the cells, each naming its own
+    assert [e.__notes__ for e in group.exceptions] == [
+        ["in cell paper__boom__seed4__steps3"],
+        ["in cell paper__boom__seed3__steps3"],
+    ]
+    assert all(isinstance(e, RuntimeError) and "boom" in str(e) for e in group.exceptions)
+    assert seen == [0, 1, 2, 3, 4]  # a failed cell counts as done
+    fresh = tmp_path / "fresh"
+    run_sweep(good, fresh)
+    _same(load_results(good, tmp_path), load_results(good, fresh))
+    # started again, only the failed cells run: the good ones' files are not rewritten
+    stamps = {c.key: os.stat(cell_path(tmp_path, c) + ".npz").st_mtime_ns for c in good}
+    with pytest.raises(ExceptionGroup, match="2 of 4 cells failed"):
+        run_sweep(cells, tmp_path, jobs=jobs, errors="continue")
+    assert stamps == {c.key: os.stat(cell_path(tmp_path, c) + ".npz").st_mtime_ns for c in good}
+    # the default stops at the first error: with one job, the cells after it do not run
+    with pytest.raises(RuntimeError, match="boom"):
+        run_sweep(cells, tmp_path / "raise", jobs=1)
+    assert not (tmp_path / "raise" / (good[0].key + ".json")).exists()
+
+
+@pytest.mark.parametrize(
+    "kwargs,error,message",
+    [
+        ({"errors": "ignore"}, ValueError, "errors: must be one of 'raise', 'continue', got"),
+        ({"worker_timeout": 0}, ValueError, r"worker_timeout: must be a finite number > 0 or inf"),
+        ({"worker_timeout": "60"}, TypeError, r"worker_timeout: must be a finite number > 0"),
+    ],
+)
+def test_run_sweep_checks_errors_and_worker_timeout(tmp_path, kwargs, error, message):
+    with pytest.raises(error, match=message):
+        run_sweep(_cells(seeds=(0,)), tmp_path / "out", **kwargs)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_scheduler_without_workers_is_a_timeout_not_a_hang(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=0, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        t0 = time.perf_counter()
+        with pytest.raises(TimeoutError, match=r"scheduler: no worker joined .* within 0.5 s"):
+            run_sweep(
+                _cells(seeds=(0,)),
+                tmp_path,
+                scheduler=cluster.scheduler_address,
+                worker_timeout=0.5,
+            )
+        assert time.perf_counter() - t0 < 30
+    assert not any(p.suffix == ".json" for p in tmp_path.iterdir())
+
+
+def test_cli_keep_going_reports_the_failed_cells_in_one_line(tmp_path, monkeypatch, capsys):
+    import uavobs.experiments as ex
+    from uavobs.cli import main
+
+    def fail(cell, out_dir):
+        if cell.seed == 0:
+            raise ArithmeticError(f"diverged in {cell.planner_name}")
+        return real(cell, out_dir)
+
+    real = ex.run_cell
+    monkeypatch.setattr(ex, "run_cell", fail)
+    argv = ["reproduce", "--quick", "--seeds", "1", "--jobs", "1", "--quiet", "--keep-going"]
+    assert main([*argv, "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1, err
+    n = len(list((tmp_path / "runs").glob("*.json")))
+    assert n == 0  # every planner's seed 0 failed, and no report was written
+    assert not (tmp_path / "report.md").exists()
+    assert re.fullmatch(
+        r"uavobs: error: all 10 cells failed; the first: "
+        r"diverged in moo1_\w+ \(in cell paper__moo1_\w+__seed0\); and 9 more "
+        r"\(ArithmeticError\); run again to redo them",
+        err[0],
+    ), err[0]
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--worker-timeout", "5"], "--worker-timeout: only with --scheduler"),
+        (
+            ["--scheduler", "tcp://127.0.0.1:8786", "--worker-timeout", "0"],
+            "--worker-timeout: 0 is out of range; allowed (0, 1e+06]",
+        ),
+    ],
+)
+def test_cli_checks_worker_timeout(tmp_path, capsys, extra, message):
+    from uavobs.cli import main
+
+    assert main(["reproduce", "--quiet", "--out", str(tmp_path), *extra]) == 2
+    assert capsys.readouterr().err == f"uavobs: error: {message}\n"
+
+
+def test_errors_continue_on_a_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    paper = {"paper": Scenario.paper()}
+    good = cells_for(paper, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
+    bad = cells_for(paper, {"boom": {"kind": "test_experiments:BoomPlanner"}}, [3], steps=3)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        with pytest.raises(ExceptionGroup, match=r"^1 of 2 cells failed") as info:
+            run_sweep(bad + good, tmp_path, scheduler=cluster.scheduler_address, errors="continue")
+    (error,) = info.value.exceptions
+    assert "boom" in str(error) and error.__notes__ == ["in cell paper__boom__seed3__steps3"]
+    assert load_results(good, tmp_path)

@@ -156,6 +156,17 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--jobs", default="2", help="local worker processes (1..256)")
     r.add_argument("--scheduler", default=None, help="dask scheduler address tcp://host:port")
+    r.add_argument(
+        "--worker-timeout",
+        default=None,
+        help="with --scheduler: seconds to wait for its first worker, in (0, 1e6] (default 60)",
+    )
+    r.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="a run that fails does not stop the others; the failures are reported at the "
+        "end and no report is written (run again to redo only them)",
+    )
     r.add_argument("--out", default="out/reproduce", help="output folder")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -370,6 +381,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
 def _cmd_reproduce(a: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from uavobs.experiments import WORKER_TIMEOUT
     from uavobs.reproduce import reproduce
 
     seeds = _int("--seeds", a.seeds, 1, 1000)
@@ -382,6 +394,11 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
                 "--scheduler: expected an address tcp://host:port with a port in "
                 f"[1, 65535], got {a.scheduler!r}"
             )
+    worker_timeout = WORKER_TIMEOUT
+    if a.worker_timeout is not None:
+        if a.scheduler is None:
+            raise UsageError("--worker-timeout: only with --scheduler")
+        worker_timeout = _one_float("--worker-timeout", a.worker_timeout, 0.0, 1e6, lo_open=True)
     _out_dir(a.out)
     show = not a.quiet and sys.stderr.isatty()
     bars: dict[str, tqdm] = {}
@@ -417,6 +434,8 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
         progress=progress,
         log=log,
         phase_progress=phase,
+        errors="continue" if a.keep_going else "raise",
+        worker_timeout=worker_timeout,
     )
     for b in bars.values():
         b.close()
@@ -460,6 +479,24 @@ def _message(exc: BaseException) -> str:
     return " ".join(text.split())
 
 
+_INPUT_ERRORS = (UsageError, ValueError)
+_MACHINE_ERRORS = (OSError, ArithmeticError, ImportError)
+
+
+def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:
+    """One line and the exit code for the cells a ``--keep-going`` sweep lost: exit 2 if all
+    were bad input, 1 if each was bad input, the machine or a numerical failure; None (a
+    traceback) if any was something else, a bug."""
+    errs = list(group.exceptions)
+    if not all(isinstance(e, _INPUT_ERRORS + _MACHINE_ERRORS) for e in errs):
+        return None
+    bad_input = all(isinstance(e, _INPUT_ERRORS) and not isinstance(e, LinAlgError) for e in errs)
+    kinds = ", ".join(sorted({type(e).__name__ for e in errs[1:]}))
+    more = f"; and {len(errs) - 1} more ({kinds})" if len(errs) > 1 else ""
+    line = f"{group.message}; the first: {_message(errs[0])}{more}; run again to redo them"
+    return line, 2 if bad_input else 1
+
+
 def _main(argv: Sequence[str] | None) -> int:
     parser = _build_parser()
     try:
@@ -493,6 +530,12 @@ def _main(argv: Sequence[str] | None) -> int:
     except KeyboardInterrupt:
         print("uavobs: interrupted", file=sys.stderr)
         return 130
+    except ExceptionGroup as group:  # reproduce --keep-going: the cells that failed
+        line = _group_line(group)
+        if line is None:
+            raise
+        print(f"uavobs: error: {line[0]}", file=sys.stderr)
+        return line[1]
 
 
 if __name__ == "__main__":

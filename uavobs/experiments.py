@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from uavobs._checks import check_int
+from uavobs._checks import check_int, check_real
 from uavobs.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -358,6 +358,19 @@ def _run_named(cell: Cell, out_dir: str, crossing: bool = True) -> str:
         raise _in_cell(cell, exc, crossing) from None
 
 
+def _run_caught(
+    cell: Cell, out_dir: str, crossing: bool = True, catch: bool = True
+) -> tuple[Cell, str | Exception]:
+    """The cell and `_run_named`'s path, or (``catch``) its error instead of raising it, so
+    that the sweep, not the worker, decides whether the other cells go on."""
+    try:
+        return cell, _run_named(cell, out_dir, crossing)
+    except Exception as exc:
+        if not catch:
+            raise
+        return cell, exc
+
+
 DASK_MISSING = 'scheduler: a dask cluster needs dask.distributed: pip install "uavobs[dask]"'
 """The ImportError of a ``scheduler`` sweep without dask installed (the CLI says it in one line)."""
 
@@ -375,12 +388,21 @@ def _dask_client():
     return Client, as_completed
 
 
+ERRORS = ("raise", "continue")
+"""The values of `run_sweep`'s ``errors``."""
+
+WORKER_TIMEOUT = 60.0
+"""`run_sweep`'s default wait [s] for a dask scheduler's first worker."""
+
+
 def run_sweep(
     cells: list[Cell],
     out_dir: str | os.PathLike,
     jobs: int = 1,
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    errors: str = "raise",
+    worker_timeout: float = WORKER_TIMEOUT,
 ) -> list[str]:
     """Run every cell whose result is missing; returns the base paths of all cells.
 
@@ -394,11 +416,26 @@ def run_sweep(
     A saved cell is reused only when it is known to be this cell's (`load_results` checks
     the same); the sweep holds a lock on ``out_dir`` (`LOCK_NAME`), so a second sweep into
     the same folder is refused while one runs (BlockingIOError); temporary files that a
-    killed save of a cell left are removed before it is recomputed. An error in a cell is
-    raised with the cell's key in a note (``exc.__notes__``), after the cells finished
-    before it were saved; ``jobs`` is not used with a ``scheduler``.
+    killed save of a cell left are removed before it is recomputed; ``jobs`` is not used
+    with a ``scheduler``.
+
+    An error in a cell carries the cell's key in a note (``exc.__notes__``). With
+    ``errors="raise"`` (default) the first one is raised once the cells finished before it
+    are saved, and the cells not yet started are not run. With ``errors="continue"`` every
+    other cell is run and saved, then the errors are raised together as one
+    ``ExceptionGroup`` ("k of n cells failed ..."), in the order of ``cells``; a sweep started
+    again recomputes only the failed cells. ``progress(done, total)`` counts a failed cell
+    as done.
+
+    A ``scheduler`` that has no worker within ``worker_timeout`` seconds (a positive number,
+    or inf to wait for ever) is a TimeoutError (an OSError) before any cell is sent.
     """
     jobs = _int_in("jobs", jobs, 1, MAX_JOBS, f"an integer in [1, {MAX_JOBS}]")
+    if errors not in ERRORS:
+        raise ValueError(f"errors: must be one of {', '.join(map(repr, ERRORS))}, got {errors!r}")
+    worker_timeout = check_real(
+        "worker_timeout", worker_timeout, 0.0, low_open=True, allow_inf=True
+    )
     if scheduler is not None:
         m = _SCHEDULER.fullmatch(scheduler) if isinstance(scheduler, str) else None
         if m is None or not 1 <= int(m.group(2)) <= 65535:
@@ -414,7 +451,18 @@ def run_sweep(
         raise ValueError(f"out_dir: must be a directory, {out_dir} is a file")
     os.makedirs(out_dir, exist_ok=True)
     with _sweep_lock(out_dir):
-        return _run_sweep_locked(cells, out_dir, jobs, scheduler, dask, progress)
+        failed = _run_sweep_locked(
+            cells, out_dir, jobs, scheduler, dask, progress, errors, worker_timeout
+        )
+    if failed:
+        order = {c.key: i for i, c in enumerate(cells)}
+        failed.sort(key=lambda kv: order[kv[0]])
+        k, n = len(failed), len(cells)
+        raise ExceptionGroup(
+            f"{k} of {n} cells failed (the others are saved)" if k < n else f"all {n} cells failed",
+            [exc for _, exc in failed],
+        )
+    return [cell_path(out_dir, c) for c in cells]
 
 
 LOCK_NAME = ".uavobs-sweep.lock"
@@ -469,54 +517,83 @@ def _run_sweep_locked(
     scheduler: str | None,
     dask: tuple[Any, Any] | None,
     progress: Callable[[int, int], None] | None,
-) -> list[str]:
+    errors: str,
+    worker_timeout: float,
+) -> list[tuple[str, Exception]]:
     """`run_sweep` with ``out_dir`` locked; ``dask`` is `_dask_client`'s pair when
-    ``scheduler`` is given."""
+    ``scheduler`` is given. Returns the failed cells' (key, error) with ``errors="continue"``
+    (with ``"raise"`` the first error is raised)."""
     todo = [c for c in cells if not _done(out_dir, c)]
     _remove_stale_temporaries(out_dir, todo)
     n_total, n_done = len(cells), len(cells) - len(todo)
+    failed: list[tuple[str, Exception]] = []
+    keep_going = errors == "continue"
+
+    def finished(cell: Cell, error: Exception | None = None) -> None:
+        nonlocal n_done
+        if error is not None:
+            if not keep_going:
+                raise error
+            failed.append((cell.key, error))
+        n_done += 1
+        if progress is not None:
+            progress(n_done, n_total)
+
     if progress is not None:
         progress(n_done, n_total)
-    if todo:
-        if scheduler is not None:
-            Client, as_completed = dask
+    if not todo:
+        return failed
+    if scheduler is not None:
+        Client, as_completed = dask
+        try:
+            client = Client(scheduler)
+        except (OSError, TimeoutError) as exc:
+            # the machine, not the input: a ConnectionError (an OSError), exit 1 in the CLI
+            raise ConnectionError(f"scheduler: cannot connect to {scheduler!r} ({exc})") from None
+        with client:
             try:
-                client = Client(scheduler)
-            except (OSError, TimeoutError) as exc:
-                # the machine, not the input: a ConnectionError (an OSError), exit 1 in the CLI
-                raise ConnectionError(
-                    f"scheduler: cannot connect to {scheduler!r} ({exc})"
-                ) from None
-            with client:
-                futures = client.map(
-                    _compute_named,
-                    todo,
-                    pure=False,
-                    key=[f"uavobs-{c.key}-{_uuid()}" for c in todo],
+                client.wait_for_workers(
+                    1, timeout=None if math.isinf(worker_timeout) else worker_timeout
                 )
-                cell_of = dict(zip(futures, todo, strict=True))
-                for fut in as_completed(futures):
+            except TimeoutError:
+                raise TimeoutError(
+                    f"scheduler: no worker joined {scheduler!r} within {worker_timeout:g} s "
+                    "(start workers with: dask worker <address>; or give a longer "
+                    "worker_timeout)"
+                ) from None
+            futures = client.map(
+                _compute_named,
+                todo,
+                pure=False,
+                key=[f"uavobs-{c.key}-{_uuid()}" for c in todo],
+            )
+            cell_of = dict(zip(futures, todo, strict=True))
+            for fut in as_completed(futures):
+                cell = cell_of[fut]
+                try:
+                    run = fut.result()
+                except Exception as exc:
+                    finished(cell, exc)
+                else:
                     # saved here, by the client: the workers need not see out_dir
-                    fut.result().save(cell_path(out_dir, cell_of[fut]))
-                    fut.release()
-                    n_done += 1
-                    if progress is not None:
-                        progress(n_done, n_total)
-        elif jobs == 1:
-            for c in todo:
-                _run_named(c, out_dir, crossing=False)
-                n_done += 1
-                if progress is not None:
-                    progress(n_done, n_total)
-        else:
-            from joblib import Parallel, delayed
+                    run.save(cell_path(out_dir, cell))
+                    finished(cell)
+                fut.release()
+    elif jobs == 1:
+        for c in todo:
+            _, result = _run_caught(c, out_dir, crossing=False)
+            finished(c, result if isinstance(result, Exception) else None)
+    else:
+        from joblib import Parallel, delayed
 
-            par = Parallel(n_jobs=jobs, return_as="generator_unordered", backend="loky")
-            for _ in par(delayed(_run_named)(c, out_dir) for c in todo):
-                n_done += 1
-                if progress is not None:
-                    progress(n_done, n_total)
-    return [cell_path(out_dir, c) for c in cells]
+        par = Parallel(n_jobs=jobs, return_as="generator_unordered", backend="loky")
+        # unordered: each result comes with its cell. With errors="raise" the worker raises,
+        # and joblib cancels the cells not yet started (a generator closed by an error
+        # raised here instead would warn about the cancelled cells)
+        tasks = (delayed(_run_caught)(c, out_dir, catch=keep_going) for c in todo)
+        for c, result in par(tasks):
+            finished(c, result if isinstance(result, Exception) else None)
+    return failed
 
 
 def load_results(cells: list[Cell], out_dir: str | os.PathLike) -> dict[str, Any]:

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavobs._io import atomic_write_files, check_not_folders
-from uavobs.experiments import cells_for, load_results, run_sweep
+from uavobs.experiments import WORKER_TIMEOUT, cells_for, load_results, run_sweep
 from uavobs.scenario import Scenario
 from uavobs.simulation import Run
 
@@ -502,8 +502,14 @@ def reproduce(
     progress: Callable[[int, int], None] | None = None,
     log: Callable[[str], None] | None = None,
     phase_progress: Callable[[str, int, int], None] | None = None,
+    errors: str = "raise",
+    worker_timeout: float = WORKER_TIMEOUT,
 ) -> dict[str, Any]:
     """Run the reproduction into ``out_dir``; returns the tables as plain data.
+
+    ``jobs``, ``scheduler``, ``errors`` and ``worker_timeout`` are `run_sweep`'s for the
+    closed-loop runs: with ``errors="continue"`` a run that fails does not stop the others,
+    and their errors are raised together (an ExceptionGroup) before any table is made.
 
     ``progress(done, total)`` follows the closed-loop runs; ``phase_progress(phase, done,
     total)`` the phases after them ("front quality": step problems, "local optima": step
@@ -532,7 +538,15 @@ def reproduce(
     from uavobs.simulation import Run
 
     n_cached = sum(Run.is_complete(cell_path(runs_dir, c)) for c in cells)
-    run_sweep(cells, runs_dir, jobs=jobs, scheduler=scheduler, progress=progress)
+    run_sweep(
+        cells,
+        runs_dir,
+        jobs=jobs,
+        scheduler=scheduler,
+        progress=progress,
+        errors=errors,
+        worker_timeout=worker_timeout,
+    )
     runs = load_results(cells, runs_dir)
     by = {pn: [runs[c.key] for c in cells if c.planner_name == pn] for pn in PLANNERS}
 
