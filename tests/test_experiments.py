@@ -546,3 +546,71 @@ def test_errors_continue_on_a_dask_cluster(tmp_path):
     (error,) = info.value.exceptions
     assert "boom" in str(error) and error.__notes__ == ["in cell paper__boom__seed3__steps3"]
     assert load_results(good, tmp_path)
+
+
+def _collecting_nsga2():
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.callback import Callback
+
+    class Keep(Callback):  # pymoo's documented pattern: collect every generation's F
+        def __init__(self):
+            super().__init__()
+            self.data["F"] = []
+
+        def notify(self, algorithm):
+            self.data["F"].append(algorithm.pop.get("F"))
+
+    return NSGA2(pop_size=8, callback=Keep())
+
+
+def test_a_spec_holding_a_collecting_callback_resumes_and_stays_small(tmp_path):
+    # the callback's run state (pymoo flips is_initialized, data grows) entered the
+    # fingerprint after the run: the saved one differed from a fresh sweep's, which then
+    # refused the folder; and the run record inlined every generation's F
+    paper = {"paper": Scenario.paper().replace(pop_size=8, n_iter=3, mmd_samples=20)}
+
+    def spec():
+        return {"kind": "pareto", "algorithm": _collecting_nsga2(), "objective": "moo2"}
+
+    cells = cells_for(paper, {"nsga2": spec()}, [0, 1], steps=3)
+    before = [c.fingerprint for c in cells]
+    run_sweep(cells, tmp_path)
+    assert [c.fingerprint for c in cells] == before
+    again = cells_for(paper, {"nsga2": spec()}, [0, 1], steps=3)  # as a new process builds
+    assert again == cells and [c.fingerprint for c in again] == before
+    stamps = [os.stat(cell_path(tmp_path, c) + ".npz").st_mtime_ns for c in cells]
+    run_sweep(again, tmp_path)  # reused, not refused
+    assert stamps == [os.stat(cell_path(tmp_path, c) + ".npz").st_mtime_ns for c in cells]
+    saved = (tmp_path / (cells[0].key + ".json")).stat().st_size
+    assert saved < 20_000, saved
+    # the planner's own record leaves the callback's data out, however long it ran
+    from uavobs.planners import ParetoPlanner
+    from uavobs.simulation import simulate
+
+    planner = ParetoPlanner(_collecting_nsga2(), objective="moo2")
+    first = planner.describe()
+    simulate(paper["paper"], planner, seed=0, steps=4)
+    assert planner._template.callback.data["F"]  # it did collect
+    assert planner.describe() == first
+
+
+def test_a_cell_owns_its_spec_and_is_a_value():
+    spec = {"kind": "grid", "objective": "separation", "n": 5}
+    nested = {"kind": "gradient", "starts": [0.1, -0.1], "weights": np.array([0.3, 0.7])}
+    (cell,) = cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)
+    (grad,) = cells_for({"paper": Scenario.paper()}, {"h": nested}, [0], steps=2)
+    fp = cell.fingerprint
+    spec["n"] = 7  # reusing the dict for the next sweep changes no cell built from it
+    nested["starts"][0] = 99.0
+    nested["weights"][0] = 0.9
+    assert cell.fingerprint == fp and dict(cell.planner)["n"] == 5
+    assert dict(grad.planner)["starts"] == [0.1, -0.1]
+    assert dict(grad.planner)["weights"][0] == 0.3
+    import copy
+    import pickle
+
+    for twin in (copy.deepcopy(grad), pickle.loads(pickle.dumps(grad))):
+        assert twin == grad and hash(twin) == hash(grad) and twin.fingerprint == grad.fingerprint
+    assert len({cell, grad, copy.deepcopy(cell)}) == 2
+    (other,) = cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)
+    assert other != cell  # same names, n = 7: another fingerprint

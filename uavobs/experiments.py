@@ -12,6 +12,7 @@ folder.
 from __future__ import annotations
 
 import contextlib
+import copy
 import hashlib
 import json
 import math
@@ -146,9 +147,16 @@ def make_planner(spec: Mapping[str, Any]) -> Planner:
     return cls(**spec)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Cell:
-    """One run of a sweep: a named scenario, a named planner spec and a seed."""
+    """One run of a sweep: a named scenario, a named planner spec and a seed.
+
+    The cell owns a deep copy of its planner spec, made when it is built, and its
+    `fingerprint` is computed then: editing the spec objects it was built from, or a run
+    that changes an object in the spec (a pymoo callback collecting data), changes neither
+    the cell nor whether its saved result is recognised. Two cells are equal (and hash
+    alike) when their names, seed, steps and fingerprint are.
+    """
 
     scenario_name: str
     scenario: Scenario
@@ -156,6 +164,17 @@ class Cell:
     planner: tuple[tuple[str, Any], ...]
     seed: int
     steps: int | None = None
+
+    def __post_init__(self) -> None:
+        try:
+            spec = copy.deepcopy(tuple(self.planner))
+        except Exception as exc:
+            raise ValueError(
+                f"planner {self.planner_name!r}: the spec cannot be copied for the cell "
+                f"({type(exc).__name__}: {exc})"
+            ) from None
+        object.__setattr__(self, "planner", spec)
+        object.__setattr__(self, "_fingerprint", self._compute_fingerprint())
 
     @property
     def key(self) -> str:
@@ -171,8 +190,12 @@ class Cell:
         """SHA-256 of what the run depends on: scenario values, planner spec, seed, steps.
 
         The key holds only names; the fingerprint, stored in the saved run, tells a cached
-        result computed for a different scenario or planner under the same names.
+        result computed for a different scenario or planner under the same names. Computed
+        when the cell is built.
         """
+        return self._fingerprint
+
+    def _compute_fingerprint(self) -> str:
         doc = {
             "scenario": self.scenario.to_dict(degrees=False),
             "planner": dict(self.planner),
@@ -181,6 +204,17 @@ class Cell:
         }
         text = json.dumps(doc, sort_keys=True, default=_stable_json)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+    def _identity(self) -> tuple[Any, ...]:
+        return (self.scenario_name, self.planner_name, self.seed, self.steps, self._fingerprint)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Cell):
+            return NotImplemented
+        return self._identity() == other._identity()
+
+    def __hash__(self) -> int:
+        return hash(self._identity())
 
 
 def _stable_json(obj: Any) -> Any:
@@ -305,7 +339,8 @@ def compute_cell(cell: Cell) -> Run:
     fingerprint in ``meta``) without writing anything; what a dask worker runs."""
     from uavobs.simulation import simulate
 
-    spec, options = _split_spec(dict(cell.planner))
+    # a copy: a run may change objects in the spec (a callback's data), never the cell's
+    spec, options = _split_spec(copy.deepcopy(dict(cell.planner)))
     run = simulate(cell.scenario, make_planner(spec), seed=cell.seed, steps=cell.steps, **options)
     run.meta.update(
         {
