@@ -500,3 +500,61 @@ def test_integer_options_take_numpy_integers():
     assert type(g.n) is int and type(G.n_epsilon) is int and type(G.max_iter) is int
     with pytest.raises(ValueError, match="n: grid points per axis must be an integer"):
         GridPlanner(n=np.True_)
+
+
+_SHARED_IN_THREADS = """
+import threading
+from uavobs import Scenario, simulate
+from uavobs.gradient import GradientPlanner
+from uavobs.planners import GridPlanner
+sc = Scenario.paper()
+run = simulate(sc, GridPlanner("moo2", n=11), seed=0, steps=6)
+states = [run.state(k) for k in range(1, 6)]
+gp = GradientPlanner("separation", warm_start=False)
+errors = []
+def work():
+    try:
+        for _ in range(6):
+            for s in states:
+                gp.plan(s)
+    except Exception as exc:
+        errors.append(exc)
+ts = [threading.Thread(target=work) for _ in range(2)]
+[t.start() for t in ts]
+[t.join() for t in ts]
+assert not errors, errors
+assert gp.stats["steps"] == 60, gp.stats
+print("ok")
+"""
+
+
+def test_one_planner_shared_by_two_threads_takes_turns():
+    # both threads called one CasADi solver at once: the heap was corrupted (exit 139 or
+    # 134, "malloc(): unsorted double linked list corrupted") in every run; in a
+    # subprocess, so that a crash fails this test, not the whole session
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", _SHARED_IN_THREADS], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "ok", (out.returncode, out.stderr[-2000:])
+
+
+def test_a_copy_of_a_planner_has_its_own_warm_starts_and_stats():
+    import copy
+
+    from uavobs.planners import GridPlanner
+
+    sc = Scenario.paper()
+    run = simulate(sc, GridPlanner("moo2", n=11), seed=0, steps=12)
+    gp, twin = GradientPlanner("separation"), GradientPlanner("separation")
+    for k in range(3):
+        gp.plan(run.state(k))
+        twin.plan(run.state(k))
+    for c in (copy.copy(gp), copy.deepcopy(gp)):
+        assert c._model is None and c._warm.keys() == gp._warm.keys() and c._warm is not gp._warm
+        c.plan(run.state(10))  # a copy's step moves neither gp's warm starts nor its stats
+    assert gp.stats == twin.stats and gp.stats["steps"] == 3
+    a, b = gp.plan(run.state(3)), twin.plan(run.state(3))
+    np.testing.assert_array_equal(a.control, b.control)

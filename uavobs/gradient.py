@@ -273,6 +273,9 @@ class StepModel:
         self.n_param = self.N_BASE + self.n_extra
         self.ipopt_options = dict(ipopt_options or {})
         self._solvers: dict[int, Any] = {}
+        # one CasADi solver called from two threads at once corrupts the heap: its calls
+        # (and the evaluations of the graph) take turns
+        self._lock = threading.Lock()
         ca = _casadi()
         u = ca.SX.sym("u", 2)
         p = ca.SX.sym("p", self.n_param)
@@ -427,8 +430,9 @@ class StepModel:
     def evaluate(self, X: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F (n, 2), g (n,)) of controls X (n, 2) from the CasADi graph (g >= 0 feasible)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        fmap = self._fn.map(len(X))
-        f1, f2, _, g = fmap(X.T, np.repeat(np.asarray(params)[:, None], len(X), axis=1))
+        with self._lock:
+            fmap = self._fn.map(len(X))
+            f1, f2, _, g = fmap(X.T, np.repeat(np.asarray(params)[:, None], len(X), axis=1))
         return (
             np.column_stack([np.asarray(f1).ravel(), np.asarray(f2).ravel()]),
             np.asarray(g).ravel(),
@@ -444,8 +448,12 @@ class StepModel:
         with the exact Hessian). Built once per (n, with_f2) and cached.
         """
         key = (n, bool(with_f2))
-        if key in self._solvers:
+        with self._lock:
+            if key not in self._solvers:
+                self._solvers[key] = self._build_solver(n, bool(with_f2))
             return self._solvers[key]
+
+    def _build_solver(self, n: int, with_f2: bool) -> casadi.Function:
         ca = _casadi()
         U = self._sym.sym("U", 2 * n)
         P = self._sym.sym("P", self.n_param + 3 * n)
@@ -471,7 +479,6 @@ class StepModel:
             {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)},
             opts,
         )
-        self._solvers[key] = S
         return S
 
     def __getstate__(self) -> dict[str, Any]:
@@ -633,6 +640,7 @@ class GradientPlanner:
         self._model: StepModel | None = None
         self._warm: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.stats = {"steps": 0, "solves": 0, "failures": 0, "fallbacks": 0}
+        self._lock = threading.Lock()  # plan() calls from several threads take turns
 
     def describe(self) -> dict[str, Any]:
         """A JSON-able description for the run record."""
@@ -657,9 +665,19 @@ class GradientPlanner:
         }
 
     def __getstate__(self) -> dict[str, Any]:
+        # pickle, copy.copy and copy.deepcopy: CasADi solvers are rebuilt where the copy is
+        # used (a copy shares none, so copies may plan in other threads), and a copy's
+        # warm starts and stats are its own (copy.copy shared them)
         state = self.__dict__.copy()
-        state["_model"] = None  # CasADi solvers are rebuilt where the planner is used
+        state["_model"] = None
+        state["_warm"] = dict(self._warm)
+        state["stats"] = dict(self.stats)
+        del state["_lock"]
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
 
     # -------------------------------------------------------------- building blocks
     def model(self, scenario: Scenario) -> StepModel:
@@ -722,10 +740,11 @@ class GradientPlanner:
             args["lam_x0"] = np.asarray(lam_x0).ravel()
         if lam_g0 is not None:
             args["lam_g0"] = np.asarray(lam_g0).T.ravel()
-        t0 = time.perf_counter()
-        r = S(**args)
-        elapsed = time.perf_counter() - t0
-        st = S.stats()
+        with model._lock:  # see StepModel: one call of a solver at a time
+            t0 = time.perf_counter()
+            r = S(**args)
+            elapsed = time.perf_counter() - t0
+            st = S.stats()
         status = str(st.get("return_status", "unknown"))
         X = np.clip(np.asarray(r["x"]).reshape(n, 2), sc.xl, sc.xu)
         lam_g = np.asarray(r["lam_g"]).ravel()
@@ -867,7 +886,16 @@ class GradientPlanner:
         }
 
     def plan(self, state: StepState) -> Plan:
-        """Solve the step problem of ``state`` with IPOPT and return the control."""
+        """Solve the step problem of ``state`` with IPOPT and return the control.
+
+        Calls from several threads on one planner take turns (one CasADi solver must not
+        run twice at once); which thread's step a warm start comes from then depends on
+        their order, so give each thread its own planner (or a copy) for reproducible runs.
+        """
+        with self._lock:
+            return self._plan(state)
+
+    def _plan(self, state: StepState) -> Plan:
         if state.k == 0:
             self._warm = {}  # a new run: no previous step to warm-start from
         problem = state.problem(self.objective)
