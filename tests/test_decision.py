@@ -331,3 +331,10 @@ def test_prenormalisation_bounds_are_checked_and_recorded():
     assert settings["ideal"] == [0.0, -5.0] and settings["nadir"] == [10.0, 1.0]
     assert settings["constant_column"] == "equal"
     assert settings["constant_rtol"] == 1e-12 and settings["tie_atol"] == 1e-12
+
+
+def test_given_bounds_are_copied_into_the_record():
+    ideal, nadir = np.array([0.0, 0.0]), np.array([10.0, 10.0])
+    dm = TopsisCritic(zero_to_one=True, ideal=ideal, nadir=nadir)
+    nadir[0] = 100.0  # the caller's array is not the rule's
+    assert dm.nadir.tolist() == [10.0, 10.0] and not dm.nadir.flags.writeable

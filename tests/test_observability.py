@@ -225,3 +225,30 @@ def test_the_smallest_kernel_width_still_gives_finite_values():
     rng = np.random.default_rng(0)
     x, y = rng.normal(size=20), rng.normal(size=(3, 20))
     assert np.all(np.isfinite(mmd_biased_squared(x, y, MIN_KERNEL_WIDTH)))
+
+
+def test_compound_eye_samples_are_read_only_checked_copies():
+    from uavobs.observability import CompoundEyeSamples
+
+    rng = np.random.default_rng(0)
+    raw = [rng.standard_normal((6, 2)), rng.standard_normal((6, 2))]
+    raw += [rng.standard_normal(6).tolist(), rng.standard_normal(6).astype(np.float32)]
+    s = CompoundEyeSamples(*raw)
+    raw[0][0, 0] = 99.0  # the caller's array is not the samples'
+    assert s.position_noise[0, 0] != 99.0 and s.m == 6
+    for name in ("position_noise", "position_noise_next", "bearing_noise", "bearing_noise_next"):
+        a = getattr(s, name)
+        assert a.dtype == float and not a.flags.writeable
+        with pytest.raises(ValueError, match="read-only"):
+            a[0] = 0.0
+    drawn = CompoundEyeSamples.draw(np.random.default_rng(1), 5)
+    assert not drawn.bearing_noise.flags.writeable
+    bad = [
+        ((raw[0][:, :1], raw[1], raw[2], raw[3]), r"position_noise: expected finite .* \(m, 2\)"),
+        ((raw[0], raw[1][:5], raw[2], raw[3]), r"position_noise_next: expected 6 rows"),
+        ((raw[0], raw[1], ["a"] * 6, raw[3]), r"bearing_noise: expected .*, got not numbers"),
+        ((raw[0], raw[1], raw[2], [np.nan] * 6), r"bearing_noise_next: expected finite"),
+    ]
+    for args, message in bad:
+        with pytest.raises(ValueError, match=message):
+            CompoundEyeSamples(*args)

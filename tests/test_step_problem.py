@@ -196,3 +196,42 @@ def test_the_bias_estimate_changes_no_objective(scenario, objective):
     )
     np.testing.assert_array_equal(F0, F1)
     np.testing.assert_array_equal(G0, G1)
+
+
+def test_the_problem_owns_its_inputs(scenario):
+    # the caller's arrays were the problem's: an edit moved f1 but not the J-hat evaluator
+    # (built from the old position), and voided the covariance's SPD check
+    pos, est, P = np.array([100.0, 50.0]), np.array([280.0, 280.0, 0.01]), scenario.P0.copy()
+    X = _grid(scenario, n=5)
+    for objective in ("mmd", "fisher"):
+        p = StepProblem(scenario, pos, 0.3, est, covariance=P, objective=objective, seed=0)
+        F = p.evaluate(X, return_values_of=["F"])
+        pos[0] += 50.0
+        est[:] = 0.0
+        P[0, 0] = -1.0
+        np.testing.assert_array_equal(p.evaluate(X, return_values_of=["F"]), F)
+        assert p.position.tolist() == [100.0, 50.0] and p.target_estimate.tolist() == [280, 280]
+        for a in (p.position, p.target_estimate, p.covariance):
+            with pytest.raises(ValueError, match="read-only"):
+                a[0] = 1.0
+        pos[:], est[:], P[:] = [100.0, 50.0], [280.0, 280.0, 0.01], scenario.P0
+
+
+def test_a_generator_seed_is_drawn_from_when_the_problem_is_built(scenario):
+    # drawn at first use, the samples depended on what else used the generator before it,
+    # and a copy of the problem drew them for both
+    import copy
+
+    X = _grid(scenario, n=5)
+    ref = _problem(scenario, "separation", seed=np.random.default_rng(0)).j_hat(X)
+    rng = np.random.default_rng(0)
+    p = _problem(scenario, "separation", seed=rng)
+    rng.random(10)  # the caller goes on using its generator
+    c = copy.copy(p)
+    np.testing.assert_array_equal(c.j_hat(X), ref)
+    np.testing.assert_array_equal(p.j_hat(X), ref)
+    # an int seed or a SeedSequence gives the same draws whenever they are made
+    np.testing.assert_array_equal(
+        _problem(scenario, "separation", seed=np.random.SeedSequence(5)).j_hat(X),
+        _problem(scenario, "separation", seed=np.random.SeedSequence(5)).j_hat(X),
+    )

@@ -221,8 +221,10 @@ class TopsisCritic(DecisionMaking):
                 "pre-normalisation); TOPSIS-CRITIC otherwise normalises by the front itself"
             )
         if zero_to_one:
-            ideal = np.asarray(ideal, dtype=float)
-            nadir = np.asarray(nadir, dtype=float)
+            # copies, read-only: the record keeps the bounds given, not the caller's arrays
+            ideal = np.array(ideal, dtype=float)
+            nadir = np.array(nadir, dtype=float)
+            ideal.flags.writeable = nadir.flags.writeable = False
             with np.errstate(over="ignore"):
                 span = nadir - ideal if ideal.shape == nadir.shape else None
             if (

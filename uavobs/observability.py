@@ -189,6 +189,36 @@ class CompoundEyeSamples:
     bearing_noise: np.ndarray
     bearing_noise_next: np.ndarray
 
+    def __post_init__(self) -> None:
+        # read-only float copies, checked once: the evaluators cache values computed from
+        # them, so an edit in place would make cached and fresh values disagree
+        m = None
+        for name, ndim in (
+            ("position_noise", 2),
+            ("position_noise_next", 2),
+            ("bearing_noise", 1),
+            ("bearing_noise_next", 1),
+        ):
+            try:
+                a = np.array(getattr(self, name), dtype=float)
+            except (TypeError, ValueError):
+                a = None
+            shape = "(m, 2)" if ndim == 2 else "(m,)"
+            if a is None or a.ndim != ndim or (ndim == 2 and a.shape[1] != 2):
+                got = "not numbers" if a is None else f"shape {a.shape}"
+                raise ValueError(f"{name}: expected finite numbers of shape {shape}, got {got}")
+            if m is None:
+                m = a.shape[0]
+            if a.shape[0] != m or m < 1:
+                raise ValueError(
+                    f"{name}: expected {m or 'at least 1'} rows (m samples, as "
+                    f"position_noise), got shape {a.shape}"
+                )
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}: expected finite numbers of shape {shape}")
+            a.flags.writeable = False
+            object.__setattr__(self, name, a)
+
     @classmethod
     def draw(cls, rng: np.random.Generator, m: int) -> CompoundEyeSamples:
         """Draw the standard-normal numbers for m samples per point from ``rng``."""

@@ -112,8 +112,10 @@ class StepProblem(Problem):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
         objective = resolve_objective(objective)
-        position = np.asarray(position, dtype=float)
-        target_estimate = np.asarray(target_estimate, dtype=float)
+        # copies: the caller's arrays are not the problem's (an edit of them changed f1 but
+        # not the J-hat evaluator built from them)
+        position = np.array(position, dtype=float)
+        target_estimate = np.array(target_estimate, dtype=float)
         if position.shape != (2,) or not np.all(np.isfinite(position)):
             raise ValueError(f"position: expected 2 finite numbers [m], got {position!r}")
         if (
@@ -138,7 +140,7 @@ class StepProblem(Problem):
         if objective == "fisher":
             if covariance is None:
                 raise ValueError("covariance: required (3x3) for objective='fisher'")
-            covariance = np.asarray(covariance, dtype=float)
+            covariance = np.array(covariance, dtype=float)
             if covariance.shape != (3, 3) or not np.all(np.isfinite(covariance)):
                 raise ValueError(
                     f"covariance: expected a finite 3x3 matrix, got shape {covariance.shape}"
@@ -148,9 +150,14 @@ class StepProblem(Problem):
                     "covariance: must be symmetric positive definite (the EKF's P); "
                     "-log det(P^-1 + H^T R^-1 H) is undefined otherwise"
                 )
+        elif isinstance(covariance, np.ndarray):
+            covariance = covariance.copy()  # kept for the record, unchecked; the caller's stays
         super().__init__(
             n_var=2, n_obj=2, n_ieq_constr=1, xl=scenario.xl, xu=scenario.xu, vtype=float
         )
+        for a in (position, target_estimate, covariance):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False  # the step's data, checked once: read-only
         self.scenario = scenario
         self.position = position
         self.heading = float(heading)
@@ -166,6 +173,10 @@ class StepProblem(Problem):
         if samples is None and not isinstance(seed, np.random.SeedSequence | np.random.Generator):
             check_int("seed", seed, 0, allow_none=True)  # numpy's own errors name no field
         self._seed = seed
+        if samples is None and isinstance(seed, np.random.Generator):
+            # drawn now: drawn at first use, they depended on what else used the
+            # generator in between (and a copy of the problem drew them for both)
+            samples = CompoundEyeSamples.draw(seed, scenario.mmd_samples)
         self._samples = samples
         self._mmd_kwargs = {"method": mmd_method, "cap": j_cap}
         self._observability: MMDObservability | None = None
@@ -174,7 +185,8 @@ class StepProblem(Problem):
 
     @property
     def samples(self) -> CompoundEyeSamples:
-        """The step's compound-eye common random numbers (drawn from ``seed`` on first use)."""
+        """The step's compound-eye common random numbers: drawn from ``seed`` on first use
+        (an int or a SeedSequence gives the same draws whenever), from a Generator at once."""
         if self._samples is None:
             seed = self._seed
             rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
