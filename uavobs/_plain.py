@@ -6,11 +6,12 @@ from __future__ import annotations
 import hashlib
 import inspect
 import math
+import numbers
 from typing import Any
 
 import numpy as np
 
-__all__ = ["plain"]
+__all__ = ["plain", "settings_repr"]
 
 _ARRAY_INLINE = 10_000  # larger numeric arrays are described by their SHA-256
 
@@ -66,3 +67,44 @@ def plain(obj: Any, depth: int = 4, _seen: frozenset[int] = frozenset()) -> Any:
         if not key.startswith("_"):
             out[key] = plain(value, depth - 1, seen)
     return out
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    """``a == b`` for a setting and its default, never raising (arrays, odd __eq__)."""
+    if a is b:
+        return True
+    if type(a) is not type(b) and not (
+        isinstance(a, numbers.Real | tuple | list) and isinstance(b, numbers.Real | tuple | list)
+    ):
+        return False
+    try:
+        return bool(np.array_equal(a, b)) if isinstance(a, np.ndarray) else bool(a == b)
+    except Exception:
+        return False
+
+
+def _short_repr(value: Any, limit: int = 120) -> str:
+    """``repr(value)``; an object without a repr of its own as ``<Class>`` (no memory
+    address), anything longer than ``limit`` characters cut with "..."."""
+    if type(value).__repr__ is object.__repr__:
+        return f"<{type(value).__name__}>"
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def settings_repr(obj: Any, skip: tuple[str, ...] = ()) -> str:
+    """``Class(name=value, ...)`` over the constructor's parameters that ``obj`` keeps as
+    attributes of the same name, leaving out those at their default (and ``skip``)."""
+    parts = []
+    for name, p in inspect.signature(type(obj).__init__).parameters.items():
+        if name == "self" or name in skip or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+            continue
+        if not hasattr(obj, name):
+            continue
+        value = getattr(obj, name)
+        if p.default is not p.empty and _same_value(value, p.default):
+            continue
+        if p.default is None and isinstance(value, dict | list | tuple) and not value:
+            continue  # None stored as an empty container
+        parts.append(f"{name}={_short_repr(value)}")
+    return f"{type(obj).__name__}({', '.join(parts)})"

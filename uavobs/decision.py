@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 from pymoo.core.decision_making import DecisionMaking
 
 from uavobs._checks import check_bool, check_real
+from uavobs._plain import settings_repr
 
 # closeness values closer than this are a tie, resolved to the lowest index
 TIE_ATOL = 1e-12
@@ -245,6 +246,9 @@ class TopsisCritic(DecisionMaking):
         self.constant_column = constant_column
         self.constant_rtol = constant_rtol
         self.tie_atol = tie_atol
+
+    def __repr__(self) -> str:
+        return settings_repr(self)
 
     def do(
         self, F: ArrayLike, *, return_details: bool = False

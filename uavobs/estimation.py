@@ -152,7 +152,7 @@ def _check_measurement(name: str, z: float, position: np.ndarray) -> tuple[float
     return z, p
 
 
-@dataclass
+@dataclass(eq=False)  # == is identity: fields hold arrays (== raised)
 class BiasEKF:
     """Extended Kalman filter for target position and constant bearing bias.
 
@@ -238,7 +238,7 @@ class BiasEKF:
         return self.update(z, position)
 
 
-@dataclass
+@dataclass(eq=False)
 class BiasUKF(BiasEKF):
     """Unscented Kalman filter for the same state, model and interface as `BiasEKF`.
 

@@ -45,6 +45,7 @@ import numpy as np
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_bool, check_real, is_integer
+from uavobs._plain import settings_repr
 from uavobs.estimation import RHO2_MIN
 from uavobs.observability import J_CAP, SERIES_P_MAX, SERIES_TOL, series_radius
 from uavobs.planners import (
@@ -579,6 +580,8 @@ class GradientPlanner:
         objective = resolve_objective(objective)
         if method not in ("weighted", "epsilon"):
             raise ValueError(f"method: must be 'weighted' or 'epsilon', got {method!r}")
+        if isinstance(starts, np.ndarray) and starts.ndim == 1:
+            starts = starts.tolist()  # a numpy vector of turn rates is a sequence too
         if isinstance(starts, bool) or not (
             (isinstance(starts, int | np.integer) and 0 <= starts <= 64)
             or (
@@ -641,6 +644,9 @@ class GradientPlanner:
         self._warm: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.stats = {"steps": 0, "solves": 0, "failures": 0, "fallbacks": 0}
         self._lock = threading.Lock()  # plan() calls from several threads take turns
+
+    def __repr__(self) -> str:
+        return settings_repr(self)
 
     def describe(self) -> dict[str, Any]:
         """A JSON-able description for the run record."""

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavobs._checks import check_array, check_generator, check_int, check_real
+from uavobs._plain import settings_repr
 from uavobs.scenario import MIN_KERNEL_WIDTH
 from uavobs.sensing import bearing, wrap
 
@@ -174,7 +175,7 @@ def j_hat(mmd_squared: np.ndarray | float, kappa: float, cap: float = J_CAP) -> 
     return float(out) if out.ndim == 0 else out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # == and hash by identity: fields hold arrays
 class CompoundEyeSamples:
     """One step's common random numbers for the compound-eye sampler (standard normals).
 
@@ -417,6 +418,9 @@ class MMDObservability:
         # |v| < pi, where the cheap form of np.mod applies
         self._wrap_in_range = bool(np.abs(self._ups_next).max() < 0.5 * np.pi)
 
+    def __repr__(self) -> str:
+        return settings_repr(self, skip=("samples"))
+
     @property
     def kxx(self) -> float:
         """mean_ij k(x_i, x_j) of the reference cloud (exact kernel sums, computed once)."""
@@ -570,7 +574,7 @@ class MMDObservability:
         return j_hat(self.mmd_squared(points), self.kappa, self.cap)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # == and hash by identity: fields hold arrays
 class ObservabilityMap:
     """J-hat on a grid: ``J[i, j]`` is the value for the point (xs[j], ys[i])."""
 

@@ -21,6 +21,7 @@ from pymoo.core.population import Population
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_int, is_integer
+from uavobs._plain import settings_repr
 from uavobs.problems.step import MODEL_OBJECTIVE, StepProblem, resolve_objective
 from uavobs.scenario import Scenario
 
@@ -39,7 +40,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # == and hash by identity: fields hold arrays
 class StepState:
     """What a planner knows at step k: p_k, theta_{k-1}, the estimate and its covariance.
 
@@ -91,7 +92,7 @@ class StepState:
         )
 
 
-@dataclass
+@dataclass(eq=False)  # == is identity: fields hold arrays (== raised)
 class Plan:
     """A planner's answer: the control and what it knows about it."""
 
@@ -350,6 +351,9 @@ class ParetoPlanner:
             )
         self._use_arrays = engine != "pymoo" and array_ok
 
+    def __repr__(self) -> str:
+        return settings_repr(self)
+
     def describe(self) -> dict[str, Any]:
         """A JSON-able description for the run record."""
         d = {
@@ -518,6 +522,9 @@ class GridPlanner:
         self.n = check_grid_n(n)
         self.objective = objective
         self.decision = _decision(decision)
+
+    def __repr__(self) -> str:
+        return settings_repr(self)
 
     def describe(self) -> dict[str, Any]:
         """A JSON-able description for the run record."""

@@ -144,7 +144,7 @@ def _checked_plan(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.nda
     return u
 
 
-@dataclass
+@dataclass(eq=False)  # == is identity: fields hold arrays (== raised)
 class Run:
     """One closed-loop run: per-step arrays under plain names, plus its metadata."""
 

@@ -10,7 +10,17 @@ from pymoo.algorithms.moo.nsga3 import NSGA3, ReferenceDirectionSurvival
 from pymoo.core.problem import Problem
 from pymoo.util.ref_dirs import get_reference_directions
 
-__all__ = ["RegistryNSGA3", "reference_directions"]
+__all__ = ["RegistryNSGA3", "reference_directions", "comp_by_cv_then_random"]
+
+
+def comp_by_cv_then_random(pop, P, random_state=None, **kwargs):
+    """pymoo's NSGA-III tournament comparison (``nsga3.comp_by_cv_then_random``), called
+    through a module-level function: pymoo 0.6.2's ``default_random_state`` decorator
+    returns a local function, which plain ``pickle`` (and so multiprocessing) cannot send.
+    The same function, the same draws."""
+    from pymoo.algorithms.moo import nsga3
+
+    return nsga3.comp_by_cv_then_random(pop, P, random_state=random_state, **kwargs)
 
 
 def reference_directions(n_obj: int, n_dirs: int) -> np.ndarray:
@@ -42,6 +52,9 @@ class RegistryNSGA3(NSGA3):
     def __init__(self, n_ref_dirs: int = 50, **kwargs: Any) -> None:
         self.n_ref_dirs = int(n_ref_dirs)
         super().__init__(ref_dirs=reference_directions(2, self.n_ref_dirs), **kwargs)
+
+    def __repr__(self) -> str:
+        return f"RegistryNSGA3(n_ref_dirs={self.n_ref_dirs}, pop_size={self.pop_size})"
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
         self._match_directions(problem)

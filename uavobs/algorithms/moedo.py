@@ -86,6 +86,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.display.output import Output
 
 from uavobs._checks import check_int
+from uavobs._plain import settings_repr
 from uavobs.algorithms._duplicates import check_eliminate_duplicates
 from uavobs.algorithms._own import owned_copy
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts
@@ -320,6 +321,9 @@ class MOEDO(Algorithm):
         self.is_winner: np.ndarray | None = None
         # the "matlab" variant's external archive (pymoo's self.archive is left alone)
         self.edo_archive: Population | None = None
+
+    def __repr__(self) -> str:
+        return settings_repr(self, skip=("output",))  # pymoo fills in its own
 
     def _setup(self, problem: Problem, **kwargs) -> None:
         self.max_iter = None

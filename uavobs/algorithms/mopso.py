@@ -24,6 +24,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.optimum import filter_optimum
 
 from uavobs._checks import check_int, check_real
+from uavobs._plain import settings_repr
 from uavobs.algorithms._own import owned_copy
 from uavobs.algorithms._survival import NonDominatedFronts
 from uavobs.algorithms._termination import (
@@ -479,6 +480,9 @@ class MOPSO(Algorithm):
         self.repository_labels = np.zeros(0, dtype=np.int64)
         self._repository_feasible = False
         self._pending_V: np.ndarray | None = None
+
+    def __repr__(self) -> str:
+        return settings_repr(self, skip=("output",))  # pymoo fills in its own
 
     @property
     def xl(self) -> np.ndarray:

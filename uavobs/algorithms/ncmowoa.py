@@ -47,6 +47,7 @@ from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_bool, check_int, check_real
+from uavobs._plain import settings_repr
 from uavobs.algorithms._duplicates import check_eliminate_duplicates
 from uavobs.algorithms._survival import CrowdingDistance, NonDominatedFronts, randomized_argsort
 from uavobs.algorithms._termination import (
@@ -603,6 +604,9 @@ class NCMOWOA(Algorithm):
     # ------------------------------------------------------------------------------------
     # pymoo hooks
     # ------------------------------------------------------------------------------------
+
+    def __repr__(self) -> str:
+        return settings_repr(self, skip=("output",))  # pymoo fills in its own
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
         self.max_iter = None

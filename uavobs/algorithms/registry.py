@@ -66,14 +66,21 @@ def _nsga2(pop_size: int, **kw: Any) -> Algorithm:
 def _nsga3(pop_size: int, **kw: Any) -> Algorithm:
     from pymoo.algorithms.moo.nsga3 import NSGA3
     from pymoo.operators.mutation.pm import PM
+    from pymoo.operators.selection.tournament import TournamentSelection
 
-    from uavobs.algorithms._nsga3 import RegistryNSGA3, reference_directions
+    from uavobs.algorithms._nsga3 import (
+        RegistryNSGA3,
+        comp_by_cv_then_random,
+        reference_directions,
+    )
 
     # 50 Das-Dennis directions (the project's choice: the paper's Table 4 names none), but
     # never more than the population (pymoo warns for pop_size < number of directions)
     n_dirs = check_int("n_ref_dirs", kw.pop("n_ref_dirs", min(50, pop_size)), 2)
     n_obj = kw.pop("n_obj", None)
     kw.setdefault("mutation", PM(prob=1.0, prob_var=0.1, eta=20))  # Table 4: mutation 0.1
+    # pymoo's own tournament, picklable (see comp_by_cv_then_random)
+    kw.setdefault("selection", TournamentSelection(func_comp=comp_by_cv_then_random))
     if "ref_dirs" in kw or n_obj is not None:
         kw.setdefault("ref_dirs", reference_directions(2 if n_obj is None else n_obj, n_dirs))
         return NSGA3(pop_size=pop_size, **kw)
@@ -100,6 +107,9 @@ class SeededMOPSO_CD(MOPSO_CD):
     ``random_state`` instead. Nothing else changes. (At module level, so that plain
     ``pickle`` and multiprocessing can send it.)
     """
+
+    def __repr__(self) -> str:
+        return f"SeededMOPSO_CD(pop_size={self.pop_size})"
 
     def _update_archive(self, pop):
         archive = super()._update_archive(pop)

@@ -6,6 +6,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from uavobs._checks import check_int, check_real
+from uavobs._plain import settings_repr
 from uavobs.barrier import barrier_constraint
 from uavobs.dynamics import nominal_position
 from uavobs.estimation import is_spd, measurement_jacobian
@@ -182,6 +183,9 @@ class StepProblem(Problem):
         self._observability: MMDObservability | None = None
         if objective == "mmd":
             _ = self.observability  # built now: the MOO1 objective needs it at once
+
+    def __repr__(self) -> str:
+        return settings_repr(self, skip=("scenario", "samples"))
 
     @property
     def samples(self) -> CompoundEyeSamples:
