@@ -1,3 +1,4 @@
+import contextlib
 import os
 import re
 import signal
@@ -614,3 +615,56 @@ def test_a_cell_owns_its_spec_and_is_a_value():
     assert len({cell, grad, copy.deepcopy(cell)}) == 2
     (other,) = cells_for({"paper": Scenario.paper()}, {"g": spec}, [0], steps=2)
     assert other != cell  # same names, n = 7: another fingerprint
+
+
+def _workers_marked(mark: str) -> list[int]:
+    """Live processes whose environment holds UAVOBS_TEST_MARK=mark (Linux /proc)."""
+    pids = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/environ", "rb") as fh:
+                env = fh.read().split(b"\0")
+            with open(f"/proc/{d}/stat") as fh:
+                zombie = fh.read().rsplit(")", 1)[1].split()[0] == "Z"
+        except OSError:
+            continue
+        if f"UAVOBS_TEST_MARK={mark}".encode() in env and not zombie:
+            pids.append(int(d))
+    return pids
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
+def test_local_workers_end_soon_after_their_sweep_is_killed(tmp_path):
+    # killed by a signal it cannot catch, a library sweep left loky's workers computing the
+    # cells they held (and writing them into the folder it no longer locked), then idling
+    # for 300 s; they now end within a second or so of their parent
+    out = tmp_path / "sweep"
+    mark = f"{os.getpid()}-{time.time_ns()}"
+    script = textwrap.dedent(f"""
+        from uavobs import Scenario
+        from uavobs.experiments import cells_for, run_sweep
+        planners = {{"g": {{"kind": "grid", "objective": "mmd", "n": 15}}}}
+        cells = cells_for({{"paper": Scenario.paper()}}, planners, range(8), steps=300)
+        run_sweep(cells, {str(out)!r}, jobs=2)
+    """)
+    env = {**os.environ, "UAVOBS_TEST_MARK": mark}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(_workers_marked(mark)) < 3:  # the sweep + 2 workers
+        time.sleep(0.1)
+    time.sleep(1.0)  # the workers are computing
+    assert len(_workers_marked(mark)) >= 3
+    proc.kill()  # SIGKILL to the sweep alone, not to its workers
+    proc.wait()
+    deadline = time.time() + 20
+    while time.time() < deadline and _workers_marked(mark):
+        time.sleep(0.1)
+    left = _workers_marked(mark)
+    for pid in left:  # do not leave them to the next test
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+    assert not left, f"workers {left} outlived their sweep by 20 s"
+    n = len(list(out.glob("[!.]*.json")))
+    assert n < 8, "the kill must land part-way"

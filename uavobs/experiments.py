@@ -18,6 +18,8 @@ import json
 import math
 import os
 import re
+import threading
+import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -393,11 +395,46 @@ def _run_named(cell: Cell, out_dir: str, crossing: bool = True) -> str:
         raise _in_cell(cell, exc, crossing) from None
 
 
+_WATCHED_PARENT: int | None = None
+
+
+def _watch_parent(parent: int) -> None:
+    """In a local worker: end this process (at once, without cleanups) once the sweep's
+    process ``parent`` is gone. A sweep killed by a signal it cannot catch (SIGKILL, or
+    SIGTERM in a library caller) left loky's workers computing the cells they held, writing
+    into the folder it no longer locked, then idling for minutes; the temporary file of a
+    save cut short is removed by the next sweep into the folder."""
+    global _WATCHED_PARENT
+    if os.getppid() != parent:  # already orphaned: the task is not started
+        os._exit(1)
+    if _WATCHED_PARENT == parent:
+        return
+    _WATCHED_PARENT = parent
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="uavobs-parent-watch", daemon=True).start()
+
+
+PARENT_POLL = 0.5
+"""How often [s] a local worker checks that its sweep's process is still there."""
+
+
 def _run_caught(
-    cell: Cell, out_dir: str, crossing: bool = True, catch: bool = True
+    cell: Cell,
+    out_dir: str,
+    crossing: bool = True,
+    catch: bool = True,
+    parent: int | None = None,
 ) -> tuple[Cell, str | Exception]:
     """The cell and `_run_named`'s path, or (``catch``) its error instead of raising it, so
-    that the sweep, not the worker, decides whether the other cells go on."""
+    that the sweep, not the worker, decides whether the other cells go on; ``parent``: the
+    sweep's process id, when this runs in a local worker (`_watch_parent`)."""
+    if parent is not None:
+        _watch_parent(parent)
     try:
         return cell, _run_named(cell, out_dir, crossing)
     except Exception as exc:
@@ -625,7 +662,8 @@ def _run_sweep_locked(
         # unordered: each result comes with its cell. With errors="raise" the worker raises,
         # and joblib cancels the cells not yet started (a generator closed by an error
         # raised here instead would warn about the cancelled cells)
-        tasks = (delayed(_run_caught)(c, out_dir, catch=keep_going) for c in todo)
+        me = os.getpid()
+        tasks = (delayed(_run_caught)(c, out_dir, catch=keep_going, parent=me) for c in todo)
         for c, result in par(tasks):
             finished(c, result if isinstance(result, Exception) else None)
     return failed
