@@ -340,10 +340,12 @@ def run_suite(
     else:
         from joblib import Parallel, delayed
 
-        try:  # joblib >= 1.5 depends on cloudpickle, older versions vendor it
-            import cloudpickle
-        except ImportError:  # pragma: no cover
+        # the cloudpickle joblib's workers use: its own copy up to joblib 1.5, the package
+        # from 1.6 on (a cloudpickle installed beside an older joblib, e.g. by dask, is not it)
+        try:
             from joblib.externals import cloudpickle
+        except ImportError:
+            import cloudpickle
 
         # Workers load this file as a module of their own: as a script (__main__) or as a
         # module loaded by path (tests, notebook) it is not importable by name there.

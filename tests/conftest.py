@@ -23,6 +23,38 @@ def rng() -> np.random.Generator:
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
+def quicksort_tie_order() -> str:
+    """A digest of the order numpy's quicksort gives ties in, on arrays the size of the
+    algorithms' populations. It depends on the CPU (numpy >= 2.0 sorts with AVX2 where
+    there is one, and with AVX-512 elsewhere) and on numpy's version; the crowding
+    distances of pymoo and of `uavobs.algorithms._survival` break ties in that order, so
+    per-seed results follow it."""
+    import hashlib
+
+    rng = np.random.default_rng(12345)
+    h = hashlib.sha256()
+    for n in (8, 17, 50, 100, 150, 200, 1000):
+        for levels in (2, 5, 20):
+            h.update(rng.integers(0, levels, n).astype(float).argsort(kind="quicksort").tobytes())
+    return h.hexdigest()[:16]
+
+
+REFERENCE_TIE_ORDER = "affea2f401679868"
+"""`quicksort_tie_order` where the pinned per-seed numbers (tests/data/reference_loop.npz, the
+README's demo output) were made: numpy 2.x on an AVX2 CPU without AVX-512."""
+
+same_tie_order = pytest.mark.skipif(
+    quicksort_tie_order() != REFERENCE_TIE_ORDER,
+    reason=(
+        f"numpy {np.__version__} orders quicksort ties differently on this CPU (digest "
+        f"{quicksort_tie_order()}, not {REFERENCE_TIE_ORDER}): per-seed numbers differ from "
+        "the pinned ones (README, Known gaps)"
+    ),
+)
+"""For tests that compare per-seed numbers of an evolutionary run with numbers stored on the
+reference machine."""
+
+
 def step_state(scenario: Scenario, position=(150.0, 120.0), heading: float = 0.6, covariance=None):
     """A `StepState` at step 0 with estimate (280, 280, 0.1), P0 unless given, fixed seeds."""
     from uavobs.planners import StepState

@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import same_tie_order
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.problem import Problem
 from pymoo.operators.repair.rounding import RoundingRepair
@@ -383,7 +384,12 @@ class _UnboundedCounting(Problem):
             out["F"] = np.column_stack([(Y**2).sum(axis=1), ((Y - 2) ** 2).sum(axis=1)])
 
 
-@pytest.mark.parametrize("variant", ["paper", "matlab"])
+@pytest.mark.parametrize(
+    # the paper variant's overflow comes in a seed's generation: on another tie order the
+    # run may end before any move overflows
+    "variant",
+    [pytest.param("paper", marks=same_tie_order), "matlab"],
+)
 def test_edo_without_bounds_raises_before_a_non_finite_move_reaches_the_problem(variant):
     # a review's case: EDO's exploitation subtracts mu**2, and nothing clips it without
     # bounds; the MATLAB variant sent 969 of 1,200 non-finite vectors here, the paper's 4

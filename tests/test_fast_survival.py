@@ -208,7 +208,7 @@ def test_pymoo_sorting_crashes_on_minus_inf_with_three_objectives():
     import moocore
 
     if not crashed:
-        pytest.skip(f"moocore {moocore.__version__} no longer crashes on -inf in 3-D")
+        pytest.skip(f"moocore {moocore.__version__} does not crash on -inf in 3-D (0.3.2 does)")
     assert crashed
 
 
@@ -226,7 +226,7 @@ def test_pymoo_sorting_gives_wrong_fronts_on_plus_inf_with_three_objectives():
     if theirs == [[1, 2], [0]]:
         import moocore
 
-        pytest.skip(f"moocore {moocore.__version__} now ranks +inf right in 3-D")
+        pytest.skip(f"moocore {moocore.__version__} ranks +inf right in 3-D (0.3.2 does not)")
     assert theirs == [[1], [0, 2]]
 
 
@@ -311,10 +311,14 @@ def test_moocore_inf_script_counts_against_a_brute_force():
 def test_direct_pareto_rank_call_equals_moocores_function():
     """The C kernel called without moocore's wrapper (a private interface, so checked at
     import against the public function) ranks exactly as moocore.pareto_rank."""
+    import moocore
     from moocore import pareto_rank
 
     from uavobs.algorithms import _survival
 
+    if _survival._C_PARETO_RANK is None or not moocore.__version__.startswith("0.3."):
+        # 0.1.9-0.3.1 lack _moocore.DIMENSION_MAX: moocore.pareto_rank itself is used
+        pytest.skip(f"moocore {moocore.__version__}: the direct call is only for moocore 0.3.x")
     assert _survival._C_PARETO_RANK_OK  # on the moocore this was written for
     rng = np.random.default_rng(5)
     for m in (2, 3, 4):

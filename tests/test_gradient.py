@@ -304,7 +304,7 @@ def test_a_casadi_without_its_ipopt_plugin_is_a_clear_import_error(short_run, mo
         raise RuntimeError(".../casadi/core/plugin_interface.hpp:292: Plugin 'ipopt' is not found.")
 
     monkeypatch.setattr(casadi, "nlpsol", no_plugin)
-    with pytest.raises(ImportError, match=r"cannot load its IPOPT plugin.*casadi>=3\.6\.7"):
+    with pytest.raises(ImportError, match=r"cannot load its IPOPT plugin.*casadi>=3\.7"):
         GradientPlanner("separation").plan(st)
 
     def other(*args, **kwargs):

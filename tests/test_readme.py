@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import same_tie_order
 
 from uavobs import cli
 
@@ -34,6 +35,7 @@ def test_python_api_block_runs(tmp_path, monkeypatch, capsys):
     assert namespace["run4"].planner["algorithm"] == "SMSEMOA"
 
 
+@same_tie_order
 def test_demo_output_is_what_simulate_prints(tmp_path, capsys):
     start = README.index("$ uavobs simulate --model moo1")
     lines = README[start : README.index("```", start)].strip().splitlines()

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import same_tie_order
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pymoo.core.problem import Problem
@@ -50,6 +51,7 @@ def test_reference_is_the_slow_float64_loop(reference):
     assert reference["controls"].shape == (10, 2) and REFERENCE.stat().st_size < 100_000
 
 
+@same_tie_order
 def test_short_loop_matches_the_float64_reference(reference, fast_run):
     a = fast_run.arrays
     np.testing.assert_allclose(a["controls"], reference["controls"], rtol=0, atol=1e-9)
