@@ -668,3 +668,64 @@ def test_local_workers_end_soon_after_their_sweep_is_killed(tmp_path):
     assert not left, f"workers {left} outlived their sweep by 20 s"
     n = len(list(out.glob("[!.]*.json")))
     assert n < 8, "the kill must land part-way"
+
+
+def test_cells_share_one_spec_copy_per_planner_and_fingerprint_as_one_document():
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from uavobs.experiments import MAX_KEY_BYTES
+
+    algo = NSGA2(pop_size=8)
+    specs = {
+        "g": PLANNERS["grid_sep"],
+        "a": {"kind": "pareto", "algorithm": algo, "objective": "moo2"},
+        "w": {"kind": "gradient", "weights": np.array([0.3, 0.7]), "starts": [0.1]},
+    }
+    scenarios = {"paper": Scenario.paper(), "fast": Scenario.paper().replace(dt=1.0)}
+    for steps in (None, 3):
+        cells = cells_for(scenarios, specs, [0, 7], steps=steps)
+        for c in cells:  # the texts composed once give the whole document's digest
+            assert c.fingerprint == c._compute_fingerprint()
+        a0, a7 = (c for c in cells if c.planner_name == "a" and c.scenario_name == "paper")
+        assert a0.planner is a7.planner and dict(a0.planner)["algorithm"] is not algo
+        assert len({c.fingerprint for c in cells}) == len(cells)
+    # a key longer than a result's temporary file name allows fails here, before any run
+    long_ok = "p" * (MAX_KEY_BYTES - len("paper____seed0"))
+    (cell,) = cells_for({"paper": Scenario.paper()}, {long_ok: PLANNERS["grid_sep"]}, [0])
+    assert len(cell.key) == MAX_KEY_BYTES == 236
+    message = r"the cell key \(its result file stem\) is 237 bytes, at most 236"
+    with pytest.raises(ValueError, match=message):
+        cells_for({"paper": Scenario.paper()}, {long_ok + "p": PLANNERS["grid_sep"]}, [0])
+    with pytest.raises(ValueError, match=message):  # the key grows with the seed
+        cells_for({"paper": Scenario.paper()}, {long_ok: PLANNERS["grid_sep"]}, [9, 10])
+
+
+def test_the_longest_key_saves(tmp_path):
+    from uavobs.experiments import MAX_KEY_BYTES
+
+    name = "p" * (MAX_KEY_BYTES - len("paper____seed0__steps1"))
+    cells = cells_for({"paper": Scenario.paper()}, {name: PLANNERS["grid_sep"]}, [0], steps=1)
+    assert len(cells[0].key) == MAX_KEY_BYTES
+    run_sweep(cells, tmp_path)
+    assert load_results(cells, tmp_path)
+
+
+def test_errors_kept_for_the_end_hold_no_run(tmp_path):
+    # the traceback of a failed cell kept its simulate frame's arrays, planner and filter
+    # (6 MiB a 10,000-step cell) until the group was raised
+    bad = cells_for(
+        {"paper": Scenario.paper()},
+        {"boom": {"kind": "test_experiments:BoomPlanner"}},
+        [3],
+        steps=3,
+    )
+    with pytest.raises(ExceptionGroup) as info:
+        run_sweep(bad, tmp_path, errors="continue")
+    (error,) = info.value.exceptions
+    names, tb = [], error.__traceback__
+    while tb is not None:
+        names.append(tb.tb_frame.f_code.co_name)
+        if tb.tb_frame.f_code.co_name == "simulate":
+            assert tb.tb_frame.f_locals == {}
+        tb = tb.tb_next
+    assert "simulate" in names and names[-1] == "plan"  # the lines are kept

@@ -160,3 +160,15 @@ def test_scenario_spiral_q_reaches_ncmowoa(scenario, engine):
     q1 = front(ParetoPlanner(engine=engine, algorithm_kwargs={"spiral_q": 1.0}), state)
     np.testing.assert_array_equal(q5, q5_by_kwargs)
     assert not np.array_equal(q5, q1)
+
+
+def test_step_seeds_are_the_spawned_children_made_alone():
+    from uavobs.simulation import step_seed, streams
+
+    spawned = streams(11)["samples"].spawn(40)
+    samples = streams(11)["samples"]
+    for k in (0, 1, 17, 39):
+        np.testing.assert_array_equal(
+            step_seed(samples, k).generate_state(8), spawned[k].generate_state(8)
+        )
+    assert samples.n_children_spawned == 0

@@ -50,6 +50,10 @@ KEY_SEPARATOR = "__"
 MAX_STEPS = 1_000_000
 """Largest ``steps`` (as ``simulate`` takes)."""
 
+MAX_KEY_BYTES = 236
+"""Longest `Cell.key`: a file name holds 255 bytes, and the temporary file a result is
+written through (".<key>.json.<8 random>.tmp", `uavobs._io`) adds 19 to the key."""
+
 MAX_JOBS = 256
 """Largest ``jobs`` of `run_sweep` (as the CLI's ``--jobs``)."""
 
@@ -153,11 +157,13 @@ def make_planner(spec: Mapping[str, Any]) -> Planner:
 class Cell:
     """One run of a sweep: a named scenario, a named planner spec and a seed.
 
-    The cell owns a deep copy of its planner spec, made when it is built, and its
-    `fingerprint` is computed then: editing the spec objects it was built from, or a run
-    that changes an object in the spec (a pymoo callback collecting data), changes neither
-    the cell nor whether its saved result is recognised. Two cells are equal (and hash
-    alike) when their names, seed, steps and fingerprint are.
+    The cell owns a deep copy of its planner spec, made when it is built (`cells_for` makes
+    one per planner, shared by its seeds' cells and never changed: a run works on a copy of
+    its own), and its `fingerprint` is computed then: editing the spec objects it was built
+    from, or a run that changes an object in the spec (a pymoo callback collecting data),
+    changes neither the cell nor whether its saved result is recognised. Two cells are equal
+    (and hash alike) when their names, seed, steps and fingerprint are. Its `key` has at
+    most `MAX_KEY_BYTES` bytes.
     """
 
     scenario_name: str
@@ -168,15 +174,38 @@ class Cell:
     steps: int | None = None
 
     def __post_init__(self) -> None:
-        try:
-            spec = copy.deepcopy(tuple(self.planner))
-        except Exception as exc:
-            raise ValueError(
-                f"planner {self.planner_name!r}: the spec cannot be copied for the cell "
-                f"({type(exc).__name__}: {exc})"
-            ) from None
-        object.__setattr__(self, "planner", spec)
+        _check_key_length(self)
+        object.__setattr__(self, "planner", _spec_copy(self.planner_name, self.planner))
         object.__setattr__(self, "_fingerprint", self._compute_fingerprint())
+
+    @classmethod
+    def _built(
+        cls,
+        scenario_name: str,
+        scenario: Scenario,
+        planner_name: str,
+        planner: tuple[tuple[str, Any], ...],
+        seed: int,
+        steps: int | None,
+        texts: tuple[str, str],
+    ) -> Cell:
+        """A cell from a spec copy made for it (`cells_for` shares one copy of a planner's
+        spec, never changed, among its seeds) and the JSON ``texts`` of its scenario and
+        planner: the fingerprint `_compute_fingerprint` gives, without copying and
+        serialising them again for every seed (0.9 ms a cell for an Algorithm instance)."""
+        cell = object.__new__(cls)
+        for name, value in (
+            ("scenario_name", scenario_name),
+            ("scenario", scenario),
+            ("planner_name", planner_name),
+            ("planner", planner),
+            ("seed", seed),
+            ("steps", steps),
+        ):
+            object.__setattr__(cell, name, value)
+        _check_key_length(cell)
+        object.__setattr__(cell, "_fingerprint", _fingerprint(*texts, seed, steps))
+        return cell
 
     @property
     def key(self) -> str:
@@ -217,6 +246,42 @@ class Cell:
 
     def __hash__(self) -> int:
         return hash(self._identity())
+
+
+def _json_text(value: Any) -> str:
+    """``value`` as the fingerprint's JSON writes it."""
+    return json.dumps(value, sort_keys=True, default=_stable_json)
+
+
+def _fingerprint(scenario_text: str, planner_text: str, seed: int, steps: int | None) -> str:
+    """`Cell._compute_fingerprint` from the JSON texts of the scenario and the planner: the
+    same text as the whole document's dump (keys in sorted order, json's separators)."""
+    text = (
+        f'{{"planner": {planner_text}, "scenario": {scenario_text}, '
+        f'"seed": {json.dumps(seed)}, "steps": {json.dumps(steps)}}}'
+    )
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _spec_copy(planner_name: str, planner: Any) -> tuple[tuple[str, Any], ...]:
+    try:
+        return copy.deepcopy(tuple(planner))
+    except Exception as exc:
+        raise ValueError(
+            f"planner {planner_name!r}: the spec cannot be copied for the cell "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
+
+
+def _check_key_length(cell: Cell) -> None:
+    n = len(cell.key.encode("utf-8"))
+    if n > MAX_KEY_BYTES:
+        raise ValueError(
+            f"scenario {cell.scenario_name!r} with planner {cell.planner_name!r}: the cell key "
+            f"(its result file stem) is {n} bytes, at most {MAX_KEY_BYTES} (a file name holds "
+            "255, and the temporary file a result is written through adds 19); use shorter "
+            "names"
+        )
 
 
 def _stable_json(obj: Any) -> Any:
@@ -278,10 +343,14 @@ def cells_for(
     seeds = [_int_in("seeds", s, 0, math.inf, "integers >= 0") for s in seeds]
     if steps is not None:
         steps = _int_in("steps", steps, 1, MAX_STEPS, f"an integer in [1, {MAX_STEPS}] or None")
+    # one copy and one JSON text per planner spec and per scenario, shared by their cells
+    specs = {pn: _spec_copy(pn, sorted(dict(spec).items())) for pn, spec in planners.items()}
+    spec_texts = {pn: _json_text(dict(spec)) for pn, spec in specs.items()}
     cells = [
-        Cell(sn, sc, pn, tuple(sorted(dict(spec).items())), seed, steps)
+        Cell._built(sn, sc, pn, spec, seed, steps, (sc_text, spec_texts[pn]))
         for sn, sc in scenarios.items()
-        for pn, spec in planners.items()
+        for sc_text in (_json_text(sc.to_dict(degrees=False)),)
+        for pn, spec in specs.items()
         for seed in seeds
     ]
     first: dict[str, Cell] = {}
@@ -441,6 +510,20 @@ def _run_caught(
         if not catch:
             raise
         return cell, exc
+
+
+def _drop_frames(exc: BaseException) -> None:
+    """Clear the local variables of the finished frames in ``exc``'s traceback (and in the
+    errors chained to it), keeping the traceback's lines: an error kept until the sweep
+    ends (``errors="continue"``) held its whole run (the simulate frame's arrays, the
+    planner, the filter), 6 MiB for a 10,000-step cell."""
+    import traceback
+
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        traceback.clear_frames(exc.__traceback__)
+        exc = exc.__cause__ or exc.__context__
 
 
 DASK_MISSING = 'scheduler: a dask cluster needs dask.distributed: pip install "uavobs[dask]"'
@@ -606,6 +689,7 @@ def _run_sweep_locked(
         if error is not None:
             if not keep_going:
                 raise error
+            _drop_frames(error)
             failed.append((cell.key, error))
         n_done += 1
         if progress is not None:

@@ -26,7 +26,7 @@ from uavobs.metrics import (
     reference_scale,
 )
 from uavobs.planners import ParetoPlanner, StepState, check_grid_n, control_grid, feasible_front
-from uavobs.simulation import Run, streams
+from uavobs.simulation import Run, step_seed, streams
 
 __all__ = ["front_quality", "local_optima_rate", "states_from_run"]
 
@@ -257,12 +257,11 @@ def states_from_run(run: Run, steps: Sequence[int] | None = None) -> list[StepSt
     """The ``StepState`` of steps ``steps`` (default all) of a saved ``Run``, same seeds.
 
     Per-step seeds from ``uavobs.simulation.streams(run.seed)`` exactly as in ``simulate``
-    (samples stream spawned K times, algorithm seeds drawn from the algorithm stream);
-    position, heading, estimate and covariance from the run's arrays.
+    (step k's child of the samples stream, `step_seed`; algorithm seeds drawn from the
+    algorithm stream); position, heading, estimate and covariance from the run's arrays.
     """
     K = run.n_steps
     st = streams(int(run.seed))
-    sample_seeds = st["samples"].spawn(K)
     algo_seeds = np.random.default_rng(st["algorithm"]).integers(0, 2**31 - 1, size=K)
     out = []
     if isinstance(steps, str | bytes):
@@ -281,7 +280,7 @@ def states_from_run(run: Run, steps: Sequence[int] | None = None) -> list[StepSt
                 heading=float(run.headings[k]),
                 estimate=run.estimates[k].copy(),
                 covariance=run.covariances[k].copy(),
-                samples_seed=sample_seeds[k],
+                samples_seed=step_seed(st["samples"], k),
                 algorithm_seed=int(algo_seeds[k]),
             )
         )

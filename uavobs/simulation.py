@@ -87,6 +87,17 @@ def streams(seed: int) -> dict[str, np.random.SeedSequence]:
     }
 
 
+def step_seed(samples: np.random.SeedSequence, k: int) -> np.random.SeedSequence:
+    """``samples.spawn(K)[k]`` for a stream that has spawned nothing yet (as `streams` gives
+    it), made alone: the seed of step k's compound-eye samples. Spawning all K to use one
+    cost O(K) per step state (0.84 s at K = 100,000) and K objects held during a run."""
+    return np.random.SeedSequence(
+        samples.entropy,
+        spawn_key=(*samples.spawn_key, samples.n_children_spawned + int(k)),
+        pool_size=samples.pool_size,
+    )
+
+
 INITIAL_ESTIMATES = ("scenario", "random")
 """``simulate``'s initial estimates: the scenario's ``estimate_start`` (the paper's fixed
 start), or one drawn per seed from N(truth, P0), the set-up of a NEES Monte Carlo test."""
@@ -180,7 +191,7 @@ class Run:
             heading=float(a["headings"][k]),
             estimate=a["estimates"][k].copy(),
             covariance=a["covariances"][k].copy(),
-            samples_seed=st["samples"].spawn(K)[k],
+            samples_seed=step_seed(st["samples"], k),
             algorithm_seed=int(algo_seeds[k]),
         )
 
@@ -401,7 +412,6 @@ def simulate(
     st = streams(int(seed))
     rng_proc = np.random.default_rng(st["process"])
     rng_meas = np.random.default_rng(st["measurement"])
-    sample_seeds = st["samples"].spawn(K)
     algo_seeds = np.random.default_rng(st["algorithm"]).integers(0, 2**31 - 1, size=K)
 
     x_true = np.array([*scenario.target, scenario.bias])
@@ -439,7 +449,7 @@ def simulate(
             heading=float(head[k]),
             estimate=ekf.x.copy(),
             covariance=ekf.P.copy(),
-            samples_seed=sample_seeds[k],
+            samples_seed=step_seed(st["samples"], k),
             algorithm_seed=int(algo_seeds[k]),
         )
         t0 = time.perf_counter()
