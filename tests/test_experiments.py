@@ -479,15 +479,28 @@ def test_a_scheduler_without_workers_is_a_timeout_not_a_hang(tmp_path):
     with distributed.LocalCluster(
         n_workers=0, processes=True, host="127.0.0.1", dashboard_address=None
     ) as cluster:
-        t0 = time.perf_counter()
-        with pytest.raises(TimeoutError, match=r"scheduler: no worker joined .* within 0.5 s"):
-            run_sweep(
-                _cells(seeds=(0,)),
-                tmp_path,
-                scheduler=cluster.scheduler_address,
-                worker_timeout=0.5,
-            )
-        assert time.perf_counter() - t0 < 30
+        import threading
+
+        raised = []
+
+        def sweep():  # in a thread, so that a sweep that waits for ever fails this test
+            try:
+                run_sweep(
+                    _cells(seeds=(0,)),
+                    tmp_path,
+                    scheduler=cluster.scheduler_address,
+                    worker_timeout=0.5,
+                )
+            except BaseException as exc:
+                raised.append(exc)
+
+        t = threading.Thread(target=sweep, daemon=True)
+        t.start()
+        t.join(30)
+        assert not t.is_alive(), "the sweep still waits for a worker after 30 s"
+    (exc,) = raised
+    assert isinstance(exc, TimeoutError)
+    assert re.match(r"scheduler: no worker joined .* within 0.5 s", str(exc))
     assert not any(p.suffix == ".json" for p in tmp_path.iterdir())
 
 
@@ -729,3 +742,158 @@ def test_errors_kept_for_the_end_hold_no_run(tmp_path):
             assert tb.tb_frame.f_locals == {}
         tb = tb.tb_next
     assert "simulate" in names and names[-1] == "plan"  # the lines are kept
+
+
+_IN_PROCESS = """
+import multiprocessing as mp, os, sys
+from joblib import Parallel, delayed
+from uavobs import Scenario
+from uavobs.experiments import cells_for, load_results, run_sweep
+cells = cells_for({"paper": Scenario.paper()}, {"g": {"kind": "grid", "n": 5}}, [0, 1], steps=2)
+out = sys.argv[1]
+def sweep(i):
+    run_sweep(cells, os.path.join(out, str(i)), jobs=2)
+    return len(load_results(cells, os.path.join(out, str(i))))
+if __name__ == "__main__":
+    where = sys.argv[2]
+    if where == "threads":  # joblib runs a nested loky sweep in the calling thread
+        done = Parallel(n_jobs=2, backend="threading")(delayed(sweep)(i) for i in range(2))
+        assert done == [2, 2]
+    elif where == "daemon":  # no child processes there: joblib runs the cells in-process
+        p = mp.Process(target=sweep, args=(0,), daemon=True)
+        p.start(); p.join(120)
+        assert p.exitcode == 0, p.exitcode
+        assert sweep(0) == 2
+    else:  # JOBLIB_MULTIPROCESSING=0: no loky at all
+        assert sweep(0) == 2
+    print("survived")
+"""
+
+
+@pytest.mark.parametrize("where", ["threads", "daemon", "no_multiprocessing"])
+def test_a_sweep_whose_cells_run_in_its_own_process_is_not_ended_by_the_watch(tmp_path, where):
+    # the watch took the sweep's own process for an orphaned worker and ended it (exit 1,
+    # no message) wherever joblib ran the cells in the calling process
+    script = tmp_path / "in_process.py"
+    script.write_text(_IN_PROCESS)
+    env = dict(os.environ)
+    if where == "no_multiprocessing":
+        env["JOBLIB_MULTIPROCESSING"] = "0"
+    out = subprocess.run(
+        [sys.executable, str(script), str(tmp_path / "out"), where],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "survived", out.stderr[-2000:]
+
+
+def test_a_spec_that_cannot_be_copied_runs_as_given_in_this_process(tmp_path):
+    import threading
+
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.callback import Callback
+
+    class Logged(Callback):  # holds a lock, as a logger or a progress bar does
+        def __init__(self):
+            super().__init__()
+            self.lock, self.n = threading.Lock(), 0
+
+        def notify(self, algorithm):
+            with self.lock:
+                self.n += 1
+
+    paper = {"paper": Scenario.paper().replace(pop_size=8, n_iter=2, mmd_samples=20)}
+    spec = {"kind": "pareto", "algorithm": NSGA2(pop_size=8, callback=Logged())}
+    spec["objective"] = "moo2"
+    cells = cells_for(paper, {"n": spec}, [0], steps=2)  # refused since the copies came
+    run_sweep(cells, tmp_path)
+    assert load_results(cells, tmp_path)
+    # a spec that copies is run on a copy: its callback collects into the copy, as in a
+    # worker process, whatever the backend
+    assert dict(cells[0].planner)["algorithm"] is spec["algorithm"]
+    assert spec["algorithm"].callback.n > 0
+
+
+def test_a_cell_takes_a_mapping_spec_and_the_sweep_spares_the_callers_error(tmp_path):
+    from uavobs.experiments import Cell
+
+    cell = Cell("paper", Scenario.paper(), "g", {"n": 5, "kind": "grid"}, 0, 2)
+    assert cell.planner == (("kind", "grid"), ("n", 5))
+    run_sweep([cell], tmp_path / "a")
+    bad = cells_for(
+        {"paper": Scenario.paper()},
+        {"boom": {"kind": "test_experiments:BoomPlanner"}},
+        [3],
+        steps=3,
+    )
+
+    def load_config():
+        config = {"key": "value"}  # noqa: F841 - the caller's local, to be kept
+        raise KeyError("missing")
+
+    try:
+        load_config()
+    except KeyError as outer:
+        with pytest.raises(ExceptionGroup):
+            run_sweep(bad, tmp_path / "b", errors="continue")
+        assert outer.__traceback__.tb_next.tb_frame.f_locals == {"config": {"key": "value"}}
+
+
+def test_read_only_arrays_stay_read_only_in_copies():
+    import copy
+    import pickle
+
+    from uavobs.decision import TopsisCritic
+    from uavobs.problems import StepProblem
+
+    p = StepProblem(Scenario.paper(), [100.0, 50.0], 0.3, [280.0, 280.0], seed=0)
+    dm = TopsisCritic(zero_to_one=True, ideal=[0.0, 0.0], nadir=[1.0, 1.0])
+    for make in (copy.deepcopy, lambda o: pickle.loads(pickle.dumps(o))):
+        q, d, s = make(p), make(dm), make(p.samples)
+        for a in (q.position, q.target_estimate, d.ideal, d.nadir, s.position_noise):
+            assert not a.flags.writeable
+
+
+def test_errors_continue_collects_a_failed_save_on_a_dask_cluster(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("dask.distributed")
+    from uavobs.simulation import Run
+
+    cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0, 1], steps=2)
+    real = Run.save
+
+    def save(self, path):  # the client's disk fills up at seed 1's cell
+        if "seed1" in os.fspath(path):
+            raise OSError(28, "No space left on device")
+        return real(self, path)
+
+    monkeypatch.setattr(Run, "save", save)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        with pytest.raises(ExceptionGroup, match=r"^1 of 2 cells failed") as info:
+            run_sweep(cells, tmp_path, scheduler=cluster.scheduler_address, errors="continue")
+    (error,) = info.value.exceptions
+    assert isinstance(error, OSError) and error.__notes__ == [f"in cell {cells[1].key}"]
+    assert load_results(cells[:1], tmp_path)
+
+
+def test_cli_line_of_one_failed_cell_and_of_a_numerical_failure():
+    from numpy.linalg import LinAlgError
+
+    from uavobs.cli import _group_line
+
+    one = LinAlgError("Matrix is not positive definite")
+    one.add_note("in cell paper__g__seed0")
+    line, code = _group_line(ExceptionGroup("1 of 4 cells failed (the others are saved)", [one]))
+    assert code == 1 and line == (
+        "1 of 4 cells failed (the others are saved): numerical failure: Matrix is not "
+        "positive definite (in cell paper__g__seed0); run again to redo it"
+    )
+    two = [ValueError("a"), ValueError("b")]
+    line, code = _group_line(ExceptionGroup("all 2 cells failed", two))
+    assert code == 2 and line == (
+        "all 2 cells failed; the first: a; and 1 more (ValueError); run again to redo them"
+    )
+    assert _group_line(ExceptionGroup("all 1 cells failed", [RuntimeError("bug")])) is None

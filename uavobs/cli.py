@@ -491,9 +491,18 @@ def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:
     if not all(isinstance(e, _INPUT_ERRORS + _MACHINE_ERRORS) for e in errs):
         return None
     bad_input = all(isinstance(e, _INPUT_ERRORS) and not isinstance(e, LinAlgError) for e in errs)
-    kinds = ", ".join(sorted({type(e).__name__ for e in errs[1:]}))
-    more = f"; and {len(errs) - 1} more ({kinds})" if len(errs) > 1 else ""
-    line = f"{group.message}; the first: {_message(errs[0])}{more}; run again to redo them"
+
+    def text(e: BaseException) -> str:  # as the single error's line says it
+        return ("numerical failure: " if isinstance(e, LinAlgError) else "") + _message(e)
+
+    if len(errs) == 1:
+        line = f"{group.message}: {text(errs[0])}; run again to redo it"
+    else:
+        kinds = ", ".join(sorted({type(e).__name__ for e in errs[1:]}))
+        line = (
+            f"{group.message}; the first: {text(errs[0])}; and {len(errs) - 1} more "
+            f"({kinds}); run again to redo them"
+        )
     return line, 2 if bad_input else 1
 
 

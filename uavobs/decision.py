@@ -247,6 +247,13 @@ class TopsisCritic(DecisionMaking):
         self.constant_rtol = constant_rtol
         self.tie_atol = tie_atol
 
+    def __setstate__(self, state: dict) -> None:
+        # pickle and deepcopy give writeable arrays: read-only again, as built
+        self.__dict__.update(state)
+        for a in (self.ideal, self.nadir):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+
     def __repr__(self) -> str:
         return settings_repr(self)
 

@@ -18,6 +18,7 @@ import json
 import math
 import os
 import re
+import sys
 import threading
 import time
 import uuid
@@ -175,7 +176,7 @@ class Cell:
 
     def __post_init__(self) -> None:
         _check_key_length(self)
-        object.__setattr__(self, "planner", _spec_copy(self.planner_name, self.planner))
+        object.__setattr__(self, "planner", _spec_copy(self.planner))
         object.__setattr__(self, "_fingerprint", self._compute_fingerprint())
 
     @classmethod
@@ -263,14 +264,22 @@ def _fingerprint(scenario_text: str, planner_text: str, seed: int, steps: int | 
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def _spec_copy(planner_name: str, planner: Any) -> tuple[tuple[str, Any], ...]:
+def _spec_items(planner: Any) -> tuple[tuple[str, Any], ...]:
+    """A spec's (key, value) pairs, sorted; a mapping is taken too."""
+    if isinstance(planner, Mapping):
+        return tuple(sorted(dict(planner).items()))
+    return tuple(planner)
+
+
+def _spec_copy(planner: Any) -> tuple[tuple[str, Any], ...]:
+    """A deep copy of a spec's pairs; a spec holding what cannot be copied (a lock in a
+    callback, say) is kept as given, as before copies were made (it then runs in this
+    process only: a worker process needs it pickled)."""
+    items = _spec_items(planner)
     try:
-        return copy.deepcopy(tuple(planner))
-    except Exception as exc:
-        raise ValueError(
-            f"planner {planner_name!r}: the spec cannot be copied for the cell "
-            f"({type(exc).__name__}: {exc})"
-        ) from None
+        return copy.deepcopy(items)
+    except Exception:
+        return items
 
 
 def _check_key_length(cell: Cell) -> None:
@@ -344,7 +353,7 @@ def cells_for(
     if steps is not None:
         steps = _int_in("steps", steps, 1, MAX_STEPS, f"an integer in [1, {MAX_STEPS}] or None")
     # one copy and one JSON text per planner spec and per scenario, shared by their cells
-    specs = {pn: _spec_copy(pn, sorted(dict(spec).items())) for pn, spec in planners.items()}
+    specs = {pn: _spec_copy(spec) for pn, spec in planners.items()}
     spec_texts = {pn: _json_text(dict(spec)) for pn, spec in specs.items()}
     cells = [
         Cell._built(sn, sc, pn, spec, seed, steps, (sc_text, spec_texts[pn]))
@@ -411,7 +420,7 @@ def compute_cell(cell: Cell) -> Run:
     from uavobs.simulation import simulate
 
     # a copy: a run may change objects in the spec (a callback's data), never the cell's
-    spec, options = _split_spec(copy.deepcopy(dict(cell.planner)))
+    spec, options = _split_spec(dict(_spec_copy(cell.planner)))
     run = simulate(cell.scenario, make_planner(spec), seed=cell.seed, steps=cell.steps, **options)
     run.meta.update(
         {
@@ -472,12 +481,22 @@ def _watch_parent(parent: int) -> None:
     process ``parent`` is gone. A sweep killed by a signal it cannot catch (SIGKILL, or
     SIGTERM in a library caller) left loky's workers computing the cells they held, writing
     into the folder it no longer locked, then idling for minutes; the temporary file of a
-    save cut short is removed by the next sweep into the folder."""
+    save cut short is removed by the next sweep into the folder. Nothing is watched in the
+    sweep's own process, nor where the worker's parent is not the sweep; a worker that has
+    not run a cell yet is not watched (it holds none, and ends at loky's idle timeout)."""
     global _WATCHED_PARENT
-    if os.getppid() != parent:  # already orphaned: the task is not started
-        os._exit(1)
+    if os.getpid() == parent:
+        return  # joblib runs the cells in the sweep's own process (threads, no loky)
     if _WATCHED_PARENT == parent:
         return
+    if os.getppid() != parent:
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:  # orphaned before this cell: it is not started
+            os._exit(1)
+        except OSError:
+            pass
+        return  # another process layout, the sweep still there: no watch
     _WATCHED_PARENT = parent
 
     def watch() -> None:
@@ -512,15 +531,17 @@ def _run_caught(
         return cell, exc
 
 
-def _drop_frames(exc: BaseException) -> None:
+def _drop_frames(exc: BaseException | None, outer: BaseException | None) -> None:
     """Clear the local variables of the finished frames in ``exc``'s traceback (and in the
-    errors chained to it), keeping the traceback's lines: an error kept until the sweep
-    ends (``errors="continue"``) held its whole run (the simulate frame's arrays, the
-    planner, the filter), 6 MiB for a 10,000-step cell."""
+    errors chained to it in the cell), keeping the traceback's lines: an error kept until
+    the sweep ends (``errors="continue"``) held its whole run (the simulate frame's arrays,
+    the planner, the filter), 6 MiB for a 10,000-step cell. The walk stops at ``outer``,
+    the error the sweep's caller was handling when it started the sweep (every error
+    raised in a cell has it in its chain): that one is the caller's."""
     import traceback
 
     seen: set[int] = set()
-    while exc is not None and id(exc) not in seen:
+    while exc is not None and exc is not outer and id(exc) not in seen:
         seen.add(id(exc))
         traceback.clear_frames(exc.__traceback__)
         exc = exc.__cause__ or exc.__context__
@@ -578,9 +599,11 @@ def run_sweep(
     ``errors="raise"`` (default) the first one is raised once the cells finished before it
     are saved, and the cells not yet started are not run. With ``errors="continue"`` every
     other cell is run and saved, then the errors are raised together as one
-    ``ExceptionGroup`` ("k of n cells failed ..."), in the order of ``cells``; a sweep started
-    again recomputes only the failed cells. ``progress(done, total)`` counts a failed cell
-    as done.
+    ``ExceptionGroup`` ("k of n cells failed ..."), in the order of ``cells`` (their
+    tracebacks keep their lines, not their frames' variables); a sweep started again
+    recomputes only the failed cells. ``progress(done, total)`` counts a failed cell as
+    done. A local worker process that dies (a crash, an out-of-memory kill) still ends the
+    sweep, as the pool it belonged to is broken.
 
     A ``scheduler`` that has no worker within ``worker_timeout`` seconds (a positive number,
     or inf to wait for ever) is a TimeoutError (an OSError) before any cell is sent.
@@ -683,13 +706,14 @@ def _run_sweep_locked(
     n_total, n_done = len(cells), len(cells) - len(todo)
     failed: list[tuple[str, Exception]] = []
     keep_going = errors == "continue"
+    outer = sys.exc_info()[1]  # the caller's, if it sweeps while handling an error
 
     def finished(cell: Cell, error: Exception | None = None) -> None:
         nonlocal n_done
         if error is not None:
             if not keep_going:
                 raise error
-            _drop_frames(error)
+            _drop_frames(error, outer)
             failed.append((cell.key, error))
         n_done += 1
         if progress is not None:
@@ -732,8 +756,12 @@ def _run_sweep_locked(
                     finished(cell, exc)
                 else:
                     # saved here, by the client: the workers need not see out_dir
-                    run.save(cell_path(out_dir, cell))
-                    finished(cell)
+                    try:
+                        run.save(cell_path(out_dir, cell))
+                    except Exception as exc:  # e.g. a full disk: this cell's error
+                        finished(cell, _in_cell(cell, exc, crossing=False))
+                    else:
+                        finished(cell)
                 fut.release()
     elif jobs == 1:
         for c in todo:

@@ -193,7 +193,7 @@ def _nlpsol(name: str, nlp: dict[str, Any], opts: dict[str, Any]):
 
 _NO_IPOPT = (
     "casadi {} cannot load its IPOPT plugin (a library it needs, such as libgfortran, is "
-    'missing); casadi >= 3.6.7 wheels bundle them: pip install "casadi>=3.7"'
+    'missing); the casadi wheels bundle them: pip install "casadi>=3.7"'
 )
 
 

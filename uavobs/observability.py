@@ -220,6 +220,13 @@ class CompoundEyeSamples:
             a.flags.writeable = False
             object.__setattr__(self, name, a)
 
+    def __setstate__(self, state: dict) -> None:
+        # pickle and deepcopy give writeable arrays: read-only again, as built
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+            object.__setattr__(self, name, value)
+
     @classmethod
     def draw(cls, rng: np.random.Generator, m: int) -> CompoundEyeSamples:
         """Draw the standard-normal numbers for m samples per point from ``rng``."""
@@ -419,7 +426,7 @@ class MMDObservability:
         self._wrap_in_range = bool(np.abs(self._ups_next).max() < 0.5 * np.pi)
 
     def __repr__(self) -> str:
-        return settings_repr(self, skip=("samples"))
+        return settings_repr(self, skip=("samples",))
 
     @property
     def kxx(self) -> float:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import copy
+from typing import Any
+
 import numpy as np
 from pymoo.core.problem import Problem
 
@@ -151,8 +154,8 @@ class StepProblem(Problem):
                     "covariance: must be symmetric positive definite (the EKF's P); "
                     "-log det(P^-1 + H^T R^-1 H) is undefined otherwise"
                 )
-        elif isinstance(covariance, np.ndarray):
-            covariance = covariance.copy()  # kept for the record, unchecked; the caller's stays
+        elif covariance is not None:
+            covariance = copy.deepcopy(covariance)  # kept for the record, unchecked
         super().__init__(
             n_var=2, n_obj=2, n_ieq_constr=1, xl=scenario.xl, xu=scenario.xu, vtype=float
         )
@@ -183,6 +186,13 @@ class StepProblem(Problem):
         self._observability: MMDObservability | None = None
         if objective == "mmd":
             _ = self.observability  # built now: the MOO1 objective needs it at once
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # pickle and deepcopy give writeable arrays: read-only again, as built
+        self.__dict__.update(state)
+        for a in (self.position, self.target_estimate, self.covariance):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
 
     def __repr__(self) -> str:
         return settings_repr(self, skip=("scenario", "samples"))
