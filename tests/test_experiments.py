@@ -789,7 +789,7 @@ def test_a_sweep_whose_cells_run_in_its_own_process_is_not_ended_by_the_watch(tm
     assert out.returncode == 0 and out.stdout.strip() == "survived", out.stderr[-2000:]
 
 
-def test_a_spec_that_cannot_be_copied_runs_as_given_in_this_process(tmp_path):
+def test_a_callback_that_cannot_be_copied_is_shared_in_this_process(tmp_path):
     import threading
 
     from pymoo.algorithms.moo.nsga2 import NSGA2
@@ -808,12 +808,23 @@ def test_a_spec_that_cannot_be_copied_runs_as_given_in_this_process(tmp_path):
     spec = {"kind": "pareto", "algorithm": NSGA2(pop_size=8, callback=Logged())}
     spec["objective"] = "moo2"
     cells = cells_for(paper, {"n": spec}, [0], steps=2)  # refused since the copies came
+    fingerprint = cells[0].fingerprint
     run_sweep(cells, tmp_path)
     assert load_results(cells, tmp_path)
-    # a spec that copies is run on a copy: its callback collects into the copy, as in a
-    # worker process, whatever the backend
-    assert dict(cells[0].planner)["algorithm"] is spec["algorithm"]
+    # the algorithm is copied, its callback shared (as ParetoPlanner shares it between steps)
+    held = dict(cells[0].planner)["algorithm"]
+    assert held is not spec["algorithm"] and held.callback is spec["algorithm"].callback
     assert spec["algorithm"].callback.n > 0
+    assert cells[0].fingerprint == fingerprint  # pymoo's run state is not a setting
+    # with workers, such a spec is refused before any work, naming the planner
+    with pytest.raises(ValueError, match=r"planner 'n': its spec cannot be sent to worker"):
+        run_sweep(cells, tmp_path / "two", jobs=2)
+    assert not list((tmp_path / "two").glob("*.json"))
+    # what cannot be copied outside a callback could not run at all: refused when built
+    odd = NSGA2(pop_size=8)
+    odd.extra_lock = threading.Lock()
+    with pytest.raises(ValueError, match=r"planner 'm': the spec cannot be copied, so it"):
+        cells_for(paper, {"m": {"kind": "pareto", "algorithm": odd, "objective": "moo2"}}, [0])
 
 
 def test_a_cell_takes_a_mapping_spec_and_the_sweep_spares_the_callers_error(tmp_path):
@@ -894,6 +905,34 @@ def test_cli_line_of_one_failed_cell_and_of_a_numerical_failure():
     two = [ValueError("a"), ValueError("b")]
     line, code = _group_line(ExceptionGroup("all 2 cells failed", two))
     assert code == 2 and line == (
-        "all 2 cells failed; the first: a; and 1 more (ValueError); run again to redo them"
+        "all 2 cells failed; the first: a; and 1 more (ValueError); fix the input and run "
+        "again to redo them"
     )
     assert _group_line(ExceptionGroup("all 1 cells failed", [RuntimeError("bug")])) is None
+
+
+class CausedPlanner(BoomPlanner):
+    """Fails at step 1 with an error raised from another (``raise ... from ...``)."""
+
+    def plan(self, state):
+        if state.k == 1:
+            try:
+                raise KeyError("inner")
+            except KeyError as inner:
+                raise RuntimeError("outer") from inner
+        return super().plan(state)
+
+
+def test_a_cell_error_keeps_its_cause_and_one_cell_says_so(tmp_path):
+    cells = cells_for(
+        {"paper": Scenario.paper()},
+        {"c": {"kind": "test_experiments:CausedPlanner"}},
+        [0],
+        steps=3,
+    )
+    with pytest.raises(RuntimeError, match="outer") as info:
+        run_sweep(cells, tmp_path / "a")
+    assert isinstance(info.value.__cause__, KeyError)  # "from None" had dropped it
+    with pytest.raises(ExceptionGroup, match=r"^the cell failed") as group:
+        run_sweep(cells, tmp_path / "b", errors="continue")
+    assert isinstance(group.value.exceptions[0].__cause__, KeyError)

@@ -24,7 +24,8 @@ def plain(obj: Any, depth: int = 4, _seen: frozenset[int] = frozenset()) -> Any:
     SHA-256); lists, tuples and dicts are walked; functions and classes are named; any other
     object becomes ``{"<class>": module.qualname, attribute: ...}`` over its public
     attributes (``__dict__`` or ``__slots__``), ``depth`` levels deep and without cycles, so
-    two instances with the same settings describe alike and no memory address enters.
+    two instances with the same settings describe alike and no memory address enters; a
+    pymoo ``Callback`` without its run state (``data``, ``is_initialized``).
     """
     if obj is None or isinstance(obj, bool | int | str):
         return obj
@@ -63,10 +64,24 @@ def plain(obj: Any, depth: int = 4, _seen: frozenset[int] = frozenset()) -> Any:
         attrs = {s: getattr(obj, s) for s in slots if hasattr(obj, s)}
     seen = _seen | {id(obj)}
     out: dict[str, Any] = {"<class>": name}
+    skip = _CALLBACK_RUN_STATE if _is_pymoo_callback(obj) else ()
     for key, value in sorted(attrs.items()):
-        if not key.startswith("_"):
+        if not key.startswith("_") and key not in skip:
             out[key] = plain(value, depth - 1, seen)
     return out
+
+
+_CALLBACK_RUN_STATE = ("data", "is_initialized")
+"""What pymoo's ``Callback`` keeps of a run, not of its settings: what it collects (every
+generation, unbounded) and the flag its first use flips."""
+
+
+def _is_pymoo_callback(obj: Any) -> bool:
+    # by name: this module loads no pymoo
+    return any(
+        c.__module__ == "pymoo.core.callback" and c.__name__ == "Callback"
+        for c in type(obj).__mro__
+    )
 
 
 def _same_value(a: Any, b: Any) -> bool:

@@ -495,13 +495,18 @@ def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:
     def text(e: BaseException) -> str:  # as the single error's line says it
         return ("numerical failure: " if isinstance(e, LinAlgError) else "") + _message(e)
 
+    # a bad value fails again until it is fixed; the machine's trouble may pass
+    them = "it" if len(errs) == 1 else "them"
+    after = (
+        f"fix the input and run again to redo {them}" if bad_input else f"run again to redo {them}"
+    )
     if len(errs) == 1:
-        line = f"{group.message}: {text(errs[0])}; run again to redo it"
+        line = f"{group.message}: {text(errs[0])}; {after}"
     else:
         kinds = ", ".join(sorted({type(e).__name__ for e in errs[1:]}))
         line = (
             f"{group.message}; the first: {text(errs[0])}; and {len(errs) - 1} more "
-            f"({kinds}); run again to redo them"
+            f"({kinds}); {after}"
         )
     return line, 2 if bad_input else 1
 

@@ -176,7 +176,7 @@ class Cell:
 
     def __post_init__(self) -> None:
         _check_key_length(self)
-        object.__setattr__(self, "planner", _spec_copy(self.planner))
+        object.__setattr__(self, "planner", _spec_copy(self.planner, self.planner_name))
         object.__setattr__(self, "_fingerprint", self._compute_fingerprint())
 
     @classmethod
@@ -271,15 +271,25 @@ def _spec_items(planner: Any) -> tuple[tuple[str, Any], ...]:
     return tuple(planner)
 
 
-def _spec_copy(planner: Any) -> tuple[tuple[str, Any], ...]:
-    """A deep copy of a spec's pairs; a spec holding what cannot be copied (a lock in a
-    callback, say) is kept as given, as before copies were made (it then runs in this
-    process only: a worker process needs it pickled)."""
+def _spec_copy(planner: Any, planner_name: str = "") -> tuple[tuple[str, Any], ...]:
+    """A deep copy of a spec's pairs. A pymoo callback in it that cannot be copied (one
+    holding a lock, say) is shared instead, as `ParetoPlanner` shares an Algorithm's
+    callback between its steps (such a spec then runs in this process only: a worker
+    process needs it pickled); anything else that cannot be copied could not run either,
+    and is refused (ValueError)."""
     items = _spec_items(planner)
     try:
         return copy.deepcopy(items)
     except Exception:
-        return items
+        pass
+    memo = {id(cb): cb for _, v in items if (cb := getattr(v, "callback", None)) is not None}
+    try:
+        return copy.deepcopy(items, memo)
+    except Exception as exc:
+        raise ValueError(
+            f"planner {planner_name!r}: the spec cannot be copied, so it cannot run "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _check_key_length(cell: Cell) -> None:
@@ -353,7 +363,7 @@ def cells_for(
     if steps is not None:
         steps = _int_in("steps", steps, 1, MAX_STEPS, f"an integer in [1, {MAX_STEPS}] or None")
     # one copy and one JSON text per planner spec and per scenario, shared by their cells
-    specs = {pn: _spec_copy(spec) for pn, spec in planners.items()}
+    specs = {pn: _spec_copy(spec, pn) for pn, spec in planners.items()}
     spec_texts = {pn: _json_text(dict(spec)) for pn, spec in specs.items()}
     cells = [
         Cell._built(sn, sc, pn, spec, seed, steps, (sc_text, spec_texts[pn]))
@@ -420,7 +430,7 @@ def compute_cell(cell: Cell) -> Run:
     from uavobs.simulation import simulate
 
     # a copy: a run may change objects in the spec (a callback's data), never the cell's
-    spec, options = _split_spec(dict(_spec_copy(cell.planner)))
+    spec, options = _split_spec(dict(_spec_copy(cell.planner, cell.planner_name)))
     run = simulate(cell.scenario, make_planner(spec), seed=cell.seed, steps=cell.steps, **options)
     run.meta.update(
         {
@@ -461,7 +471,10 @@ def _compute_named(cell: Cell) -> Run:
     try:
         return compute_cell(cell)
     except Exception as exc:
-        raise _in_cell(cell, exc, crossing=True) from None
+        named = _in_cell(cell, exc, crossing=True)
+        if named is exc:
+            raise  # as it was raised: its cause and traceback kept
+        raise named from None
 
 
 def _run_named(cell: Cell, out_dir: str, crossing: bool = True) -> str:
@@ -470,7 +483,10 @@ def _run_named(cell: Cell, out_dir: str, crossing: bool = True) -> str:
     try:
         return run_cell(cell, out_dir)
     except Exception as exc:
-        raise _in_cell(cell, exc, crossing) from None
+        named = _in_cell(cell, exc, crossing)
+        if named is exc:
+            raise  # as it was raised: its cause and traceback kept
+        raise named from None
 
 
 _WATCHED_PARENT: int | None = None
@@ -637,7 +653,9 @@ def run_sweep(
         failed.sort(key=lambda kv: order[kv[0]])
         k, n = len(failed), len(cells)
         raise ExceptionGroup(
-            f"{k} of {n} cells failed (the others are saved)" if k < n else f"all {n} cells failed",
+            f"{k} of {n} cells failed (the others are saved)"
+            if k < n
+            else (f"all {n} cells failed" if n > 1 else "the cell failed"),
             [exc for _, exc in failed],
         )
     return [cell_path(out_dir, c) for c in cells]
@@ -688,6 +706,28 @@ def _remove_stale_temporaries(out_dir: str, cells: list[Cell]) -> None:
                 os.unlink(entry.path)
 
 
+def _check_sendable(cells: list[Cell]) -> None:
+    """A ValueError naming the planner whose spec cannot be pickled (by cloudpickle, as loky
+    and dask send cells), before any work: joblib's own error names no cell."""
+    try:  # the cloudpickle joblib uses: its own copy up to joblib 1.5, the package after
+        from joblib.externals import cloudpickle
+    except ImportError:
+        import cloudpickle
+
+    seen: set[int] = set()
+    for c in cells:
+        if id(c.planner) in seen:
+            continue
+        seen.add(id(c.planner))
+        try:
+            cloudpickle.dumps(c.planner)
+        except Exception as exc:
+            raise ValueError(
+                f"planner {c.planner_name!r}: its spec cannot be sent to worker processes "
+                f"({type(exc).__name__}: {exc}); run it with jobs=1"
+            ) from None
+
+
 def _run_sweep_locked(
     cells: list[Cell],
     out_dir: str,
@@ -702,6 +742,8 @@ def _run_sweep_locked(
     ``scheduler`` is given. Returns the failed cells' (key, error) with ``errors="continue"``
     (with ``"raise"`` the first error is raised)."""
     todo = [c for c in cells if not _done(out_dir, c)]
+    if todo and (scheduler is not None or jobs > 1):
+        _check_sendable(todo)
     _remove_stale_temporaries(out_dir, todo)
     n_total, n_done = len(cells), len(cells) - len(todo)
     failed: list[tuple[str, Exception]] = []

@@ -372,16 +372,8 @@ class ParetoPlanner:
             # termination, if it has one, among them)
             d["algorithm_class"] = f"{type(self._template).__module__}.{self.algorithm}"
             d["pop_size"] = getattr(self._template, "pop_size", None)
-            d["algorithm_settings"] = settings = plain(self._template, depth=2)
-            callback = getattr(self._template, "callback", None)
-            if isinstance(settings, dict) and callback is not None:
-                # the shared callback's settings, not its run state: pymoo's Callback keeps
-                # what it collects in ``data`` (every step's generations: unbounded) and
-                # flips ``is_initialized`` at its first use; neither is a setting
-                cb = plain(callback, depth=1)
-                if isinstance(cb, dict):
-                    cb = {k: v for k, v in cb.items() if k not in ("data", "is_initialized")}
-                settings["callback"] = cb
+            # (a shared callback by its settings: `plain` leaves its run state out)
+            d["algorithm_settings"] = plain(self._template, depth=2)
         d["engine"] = self.engine
         d["mmd_method"] = self.mmd_method or "series"
         return d
