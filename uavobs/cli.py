@@ -488,7 +488,8 @@ def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:
     were bad input, 1 if each was bad input, the machine or a numerical failure; None (a
     traceback) if any was something else, a bug."""
     errs = list(group.exceptions)
-    if not all(isinstance(e, _INPUT_ERRORS + _MACHINE_ERRORS) for e in errs):
+    # LinAlgError: a ValueError from numpy 2 on, an Exception before
+    if not all(isinstance(e, (*_INPUT_ERRORS, *_MACHINE_ERRORS, LinAlgError)) for e in errs):
         return None
     bad_input = all(isinstance(e, _INPUT_ERRORS) and not isinstance(e, LinAlgError) for e in errs)
 
