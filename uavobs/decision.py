@@ -23,6 +23,11 @@ Degenerate fronts have defined answers, never NaN:
   all columns perfectly positively correlated): equal weights;
 * a point with ``d+ + d- = 0`` (the weighted front collapses to one point): closeness 0.5;
 * ties in closeness (within ``tie_atol``, default ``TIE_ATOL`` = 1e-12): the lowest index.
+
+Rows are alternatives as given: a point listed twice counts twice in CRITIC's standard
+deviations and correlations and in TOPSIS's vector normalisation, and can move the pick
+(75 of 500 random 8-point 2-objective fronts with one point tripled). Pass distinct points
+(``ParetoPlanner`` does).
 """
 
 from __future__ import annotations

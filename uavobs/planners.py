@@ -249,6 +249,34 @@ def _direct_evaluate(problem: StepProblem):
     return evaluate
 
 
+#: pymoo algorithms whose runs pymoo 0.6.2 does not reproduce from the seed: CMOPSO's elite
+#: archive truncates through ``SurvivalTruncation``, which calls its survival without the
+#: algorithm's ``random_state`` (pymoo then draws from a fresh, unseeded generator)
+_UNSEEDED = frozenset({"pymoo.algorithms.moo.cmopso.CMOPSO"})
+
+
+#: pymoo algorithms that cannot run a constrained problem: their setup refuses one only by an
+#: ``assert`` (an AssertionError deep in pymoo at the first step; under ``python -O`` they run
+#: and ignore the constraint). By qualified name, so that no optional dependency (KGB needs
+#: scikit-learn) is imported to check.
+_UNCONSTRAINED_ONLY = frozenset(
+    {
+        "pymoo.algorithms.moo.moead.MOEAD",
+        "pymoo.algorithms.moo.dnsga2.DNSGA2",
+        "pymoo.algorithms.moo.kgb.KGB",
+    }
+)
+
+
+def _unconstrained_only(algorithm) -> str | None:
+    """The pymoo class in ``algorithm``'s MRO that handles no constraints, or None."""
+    for klass in type(algorithm).__mro__:
+        name = f"{klass.__module__}.{klass.__qualname__}"
+        if name in _UNCONSTRAINED_ONLY:
+            return klass.__qualname__
+    return None
+
+
 def _own_termination(algorithm):
     """The termination an Algorithm instance was built with, or None; pymoo's defaults (NSGA2
     and GA set a convergence test with a safety cap) count as none, so the planner's Tp holds."""
@@ -304,6 +332,14 @@ class ParetoPlanner:
                 )
             if engine == "arrays":
                 raise ValueError("engine: 'arrays' runs only the registry's 'ncmowoa'")
+            blind = _unconstrained_only(algorithm)
+            if blind is not None:
+                raise ValueError(
+                    f"algorithm: pymoo's {blind} does not handle constraints, and every step "
+                    "problem has the barrier constraint g >= 0 (pymoo refuses it only by an "
+                    "assert, which python -O removes); use an algorithm with constraint "
+                    "handling, e.g. NSGA2 or SMSEMOA"
+                )
             if getattr(algorithm, "problem", None) is not None:
                 raise ValueError(
                     f"algorithm: the {type(algorithm).__name__} instance is already set up for "
@@ -314,6 +350,18 @@ class ParetoPlanner:
                     f"n_iter: the {type(algorithm).__name__} instance has its own termination; "
                     "leave n_iter out (or build the instance without one)"
                 )
+            for klass in type(algorithm).__mro__:
+                if f"{klass.__module__}.{klass.__qualname__}" in _UNSEEDED:
+                    import warnings
+
+                    warnings.warn(
+                        f"algorithm: pymoo's {klass.__qualname__} is not reproducible from its "
+                        "seed (its archive truncation draws from an unseeded generator), so "
+                        "neither is a run or a sweep cell planned with it",
+                        UserWarning,
+                        stacklevel=2,
+                    )
+                    break
             self._template = algorithm
         elif not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
             raise ValueError(
@@ -463,10 +511,24 @@ class ParetoPlanner:
         problem = self.problem(state)
         sol = self._solve(problem, state.algorithm_seed, state.scenario)
         t1 = time.perf_counter()
+        from uavobs.algorithms.ncmowoa import distinct_rows
+
         if sol.opt_X is not None and sol.opt_feasible:
-            Xo, Fo, feasible = feasible_front(sol.opt_X, sol.opt_F, sol.opt_G)
+            X, F, G = sol.opt_X, sol.opt_F, sol.opt_G
+        elif sol.opt_X is not None and len(sol.opt_X):
+            # an optimum with infeasible members (pymoo's MOPSO_CD ranks its archive by F
+            # alone) still holds its feasible ones: rank them with the final population
+            # instead of dropping the archive for the last population
+            X, F, G = (
+                np.concatenate(pair)
+                for pair in ((sol.opt_X, sol.X), (sol.opt_F, sol.F), (sol.opt_G, sol.G))
+            )
         else:
-            Xo, Fo, feasible = feasible_front(sol.X, sol.F, sol.G)
+            X, F, G = sol.X, sol.F, sol.G
+        # each control once: copies (clipped particles, an archive holding the swarm's
+        # members) would weigh twice in the decision rule's statistics and in front_size
+        keep = distinct_rows(X)
+        Xo, Fo, feasible = feasible_front(X[keep], F[keep], G[keep])
         plan = _finish(
             problem,
             Xo,

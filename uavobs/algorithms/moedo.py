@@ -97,7 +97,8 @@ from uavobs.algorithms._termination import (
     describe_termination,
     iterations_from_termination,
 )
-from uavobs.algorithms.ncmowoa import distinct_first, optimum_rows
+from uavobs.algorithms._variables import check_vector_problem
+from uavobs.algorithms.ncmowoa import check_finite_start, distinct_first, optimum_rows
 
 VARIANTS = ("paper", "matlab")
 
@@ -224,8 +225,12 @@ def _first_front(pop: Population) -> Population:
     """Feasible first front of ``pop`` (pymoo NDS), each distinct decision vector once (one
     best with one objective, `optimum_rows`), or its least infeasible member."""
     feas = pop.get("FEAS")[:, 0].astype(bool)
+    # a NaN objective is no optimum (the sorting can rank it first: `archive_rank`)
+    defined = ~np.isnan(pop.get("F").astype(float)).any(axis=1)
+    feas &= defined
     if not feas.any():
-        return pop[[int(np.argmin(pop.get("CV")[:, 0]))]]
+        cv = np.where(defined, pop.get("CV")[:, 0].astype(float), np.inf)
+        return pop[[int(np.argsort(cv, kind="stable")[0])]]
     feasible = pop[feas]
     X, F = feasible.get("X").astype(float), feasible.get("F").astype(float)
     front = NonDominatedFronts().do(F, only_non_dominated_front=True)
@@ -326,6 +331,7 @@ class MOEDO(Algorithm):
         return settings_repr(self, skip=("output",))  # pymoo fills in its own
 
     def _setup(self, problem: Problem, **kwargs) -> None:
+        check_vector_problem("MOEDO", problem)
         self.max_iter = None
         self._horizon()
 
@@ -349,6 +355,7 @@ class MOEDO(Algorithm):
                 f"sampling: MOEDO needs at least 2 initial solutions (each exploration move "
                 f"takes two distinct partners), got {len(pop)}"
             )
+        check_finite_start(pop.get("X"), self.problem, "MOEDO")
         return pop
 
     def _initialize_advance(self, infills=None, **kwargs) -> None:

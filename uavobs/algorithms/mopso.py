@@ -33,6 +33,7 @@ from uavobs.algorithms._termination import (
     default_termination_for,
     describe_termination,
 )
+from uavobs.algorithms._variables import check_vector_problem
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
 #: Roulette probabilities are normalised, so any x > 0 gives the same draws.
@@ -496,6 +497,7 @@ class MOPSO(Algorithm):
         return _finite_bounds(self.problem)[1]
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
+        check_vector_problem("MOPSO", problem)
         _finite_bounds(problem)  # refused here, before anything is evaluated
         self.max_iter = None
         self._horizon()

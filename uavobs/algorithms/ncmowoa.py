@@ -57,6 +57,7 @@ from uavobs.algorithms._termination import (
     describe_termination,
     iterations_from_termination,
 )
+from uavobs.algorithms._variables import check_vector_problem
 
 __all__ = [
     "NCMOWOA",
@@ -160,6 +161,22 @@ def woa_draws(
     return r1, r2, p, l, rand_idx
 
 
+def check_finite_start(X: Any, problem: Problem, owner: str) -> None:
+    """ValueError if the initial positions ``X`` are not all finite (before any evaluation).
+
+    pymoo's ``FloatRandomSampling`` draws ``xl + (xu - xl) * U``, NaN where a bound is
+    infinite; the search would then evaluate NaN positions and report a NaN optimum.
+    """
+    X = np.asarray(X, dtype=float)
+    if not np.all(np.isfinite(X)):
+        xl, xu = problem.bounds()
+        raise ValueError(
+            f"{owner}: the initial sampling gave non-finite positions (bounds xl={xl}, "
+            f"xu={xu}): pymoo's FloatRandomSampling draws xl + (xu - xl) * U, NaN for an "
+            "infinite bound; give finite bounds (or None, for U(0, 1) starts) or a sampling"
+        )
+
+
 def initial_positions(
     problem: Problem, n: int, random_state: np.random.Generator, sampling: Any = None
 ) -> np.ndarray:
@@ -170,12 +187,15 @@ def initial_positions(
     an array: those positions. A pre-evaluated ``Population`` is not accepted here.
     """
     if sampling is None or type(sampling) is FloatRandomSampling:
-        return np.asarray(random_sample(problem, n, random_state=random_state), dtype=float)
-    if isinstance(sampling, Population):
+        X = np.asarray(random_sample(problem, n, random_state=random_state), dtype=float)
+    elif isinstance(sampling, Population):
         raise TypeError("sampling: a Population needs the pymoo engine (NCMOWOA)")
-    if isinstance(sampling, np.ndarray):
-        return np.array(np.atleast_2d(sampling), dtype=float)
-    return np.asarray(sampling.do(problem, n, random_state=random_state).get("X"), dtype=float)
+    elif isinstance(sampling, np.ndarray):
+        X = np.array(np.atleast_2d(sampling), dtype=float)
+    else:
+        X = np.asarray(sampling.do(problem, n, random_state=random_state).get("X"), dtype=float)
+    check_finite_start(X, problem, "NCMOWOA")
+    return X
 
 
 def constraint_violation(
@@ -367,6 +387,14 @@ def archive_rank(
     crowding distance (see `NCMOWOA` for ``leader_feasibility_first`` and
     ``infeasible_leader``); shape (n_var,), in X's units.
     """
+    defined = None
+    if np.isnan(F).any():
+        # a NaN objective compares false with everything: the sorting ranks such a row
+        # anywhere (first, when it comes first), so it would be the optimum and the leader
+        # (a NaN leader moves every whale to NaN). Undefined rows rank after all others.
+        defined = ~np.isnan(F).any(axis=1)
+        feasible = feasible & defined
+        cv = np.where(defined, cv, np.inf)
     any_feasible = bool(feasible.any())
     if any_feasible:
         idx = feasible.nonzero()[0]
@@ -378,6 +406,9 @@ def archive_rank(
         front = opt
     elif leader_feasibility_first and infeasible_leader == "least_violation":
         front = None
+    elif defined is not None and defined.any():
+        idx = defined.nonzero()[0]
+        front = idx[nds.do(F[idx], only_non_dominated_front=True)]
     else:
         front = nds.do(F, only_non_dominated_front=True)
 
@@ -609,6 +640,7 @@ class NCMOWOA(Algorithm):
         return settings_repr(self, skip=("output",))  # pymoo fills in its own
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
+        check_vector_problem("NCMOWOA", problem)
         self.max_iter = None
         self._horizon()
 
@@ -628,9 +660,11 @@ class NCMOWOA(Algorithm):
         )
 
     def _initialize_infill(self) -> Population:
-        return self.initialization.do(
+        pop = self.initialization.do(
             self.problem, self.pop_size, algorithm=self, random_state=self.random_state
         )
+        check_finite_start(pop.get("X"), self.problem, "NCMOWOA")
+        return pop
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         self.pop = infills
@@ -869,6 +903,7 @@ def ncmowoa_arrays(
     constrain_first_iteration = check_bool("constrain_first_iteration", constrain_first_iteration)
     leader_feasibility_first = check_bool("leader_feasibility_first", leader_feasibility_first)
     eliminate_duplicates = check_eliminate_duplicates(eliminate_duplicates)
+    check_vector_problem("NCMOWOA", problem)
     rs = np.random.default_rng(seed)
     nds = NonDominatedFronts()
     survival_crowding = crowding_function(crowding_func)

@@ -1,0 +1,25 @@
+"""The kind of decision vector uavobs's algorithms move (shared check)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["check_vector_problem"]
+
+
+def check_vector_problem(owner: str, problem: Any) -> None:
+    """TypeError for a mixed-variable problem (pymoo's ``Problem(vars={...})``).
+
+    NCMOWOA, MOPSO and MOEDO move real vectors (``Real`` variables, or integers through a
+    ``RoundingRepair``); a dictionary of ``Real``/``Integer``/``Choice``/``Binary``
+    variables has no such arithmetic, and pymoo's sampling would fail on it with a
+    TypeError about comparing dicts.
+    """
+    variables = getattr(problem, "vars", None)
+    if variables:
+        kinds = sorted({type(v).__name__ for v in dict(variables).values()})
+        raise TypeError(
+            f"{owner}: the problem has mixed variables ({', '.join(kinds)}: Problem(vars=...)), "
+            "and this algorithm moves real vectors of n_var numbers within xl/xu; use pymoo's "
+            "MixedVariableGA, or give the problem n_var, xl, xu (integers: RoundingRepair())"
+        )
