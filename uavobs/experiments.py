@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from uavobs._checks import check_int, check_real
+from uavobs._io import check_not_folders
 from uavobs.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -374,7 +375,9 @@ def cells_for(
     ]
     first: dict[str, Cell] = {}
     for c in cells:
-        other = first.setdefault(c.key, c)
+        # keys are ASCII: lower() is their case folding. Two keys differing only in case
+        # name one file on a case-insensitive file system (macOS and Windows by default)
+        other = first.setdefault(c.key.lower(), c)
         if other is c:
             continue
         if (other.scenario_name, other.planner_name) == (c.scenario_name, c.planner_name):
@@ -387,7 +390,14 @@ def cells_for(
             f"{field or 'scenarios/planners'}: scenario {other.scenario_name!r} with planner "
             f"{other.planner_name!r} and scenario {c.scenario_name!r} with planner "
             f"{c.planner_name!r} share the cell key and result file stem {c.key!r} (a key "
-            "keeps A-Z a-z 0-9 _ . - and turns other characters into '-'); rename one"
+            "keeps A-Z a-z 0-9 _ . - and turns other characters into '-'"
+            + (
+                f"; {other.key!r} differs only in case, the same file on a case-insensitive "
+                "file system"
+                if other.key != c.key
+                else ""
+            )
+            + "); rename one"
         )
     return cells
 
@@ -398,30 +408,43 @@ def cell_path(out_dir: str | os.PathLike, cell: Cell) -> str:
 
 
 def _done(out_dir: str, cell: Cell) -> bool:
-    """True when the cell's result is saved, complete and known to be this cell's.
+    """True when the cell's result is saved, complete and known to be this cell's
+    (`_saved_run`)."""
+    return _saved_run(out_dir, cell) is not None
 
-    False (the cell is recomputed and the files replaced) when either file is missing or
+
+def _saved_run(out_dir: str, cell: Cell) -> Run | None:
+    """The cell's saved run when it is saved, complete and known to be this cell's; else None.
+
+    None (the cell is recomputed and the files replaced) when either file is missing or
     unreadable, when the .json records no digest of its .npz (a save from before digests)
     or no cell fingerprint (a plain `Run.save`, or a save from before fingerprints): what
-    such a result was computed for cannot be told. ValueError when it is another cell's
-    (another scenario, planner, seed or step count under the same names).
+    such a result was computed for cannot be told; and when it is this cell's but does not
+    load (`Run.load`: an array missing or of another shape). ValueError when it is another
+    cell's (another scenario, planner, seed or step count under the same names).
     """
-    from uavobs.simulation import Run
+    from uavobs.simulation import _read_run_files, _run_from
 
     base = cell_path(out_dir, cell)
-    doc = Run.saved_metadata(base)
-    if doc is None or "npz_sha256" not in doc:
-        return False
+    try:
+        doc, data = _read_run_files(base)
+    except (OSError, ValueError):
+        return None
+    if "npz_sha256" not in doc:
+        return None
     meta = doc.get("meta")
     saved = meta.get("cell_fingerprint") if isinstance(meta, dict) else None
     if saved is None:
-        return False
+        return None
     if saved != cell.fingerprint:
         raise ValueError(
             f"{base}.json: computed for another scenario, planner, seed or step count under "
             f"the same names as cell {cell.key}; use another output folder or remove the file"
         )
-    return True
+    try:  # this cell's: done only if it loads (what load_results does with it)
+        return _run_from(base, doc, data)
+    except ValueError:
+        return None
 
 
 def compute_cell(cell: Cell) -> Run:
@@ -625,6 +648,8 @@ def run_sweep(
     or inf to wait for ever) is a TimeoutError (an OSError) before any cell is sent.
     """
     jobs = _int_in("jobs", jobs, 1, MAX_JOBS, f"an integer in [1, {MAX_JOBS}]")
+    cells = list(cells)
+    unique = _unique_cells(cells)
     if errors not in ERRORS:
         raise ValueError(f"errors: must be one of {', '.join(map(repr, ERRORS))}, got {errors!r}")
     worker_timeout = check_real(
@@ -646,12 +671,12 @@ def run_sweep(
     os.makedirs(out_dir, exist_ok=True)
     with _sweep_lock(out_dir):
         failed = _run_sweep_locked(
-            cells, out_dir, jobs, scheduler, dask, progress, errors, worker_timeout
+            unique, out_dir, jobs, scheduler, dask, progress, errors, worker_timeout
         )
     if failed:
-        order = {c.key: i for i, c in enumerate(cells)}
+        order = {c.key: i for i, c in enumerate(unique)}
         failed.sort(key=lambda kv: order[kv[0]])
-        k, n = len(failed), len(cells)
+        k, n = len(failed), len(unique)
         raise ExceptionGroup(
             f"{k} of {n} cells failed (the others are saved)"
             if k < n
@@ -659,6 +684,27 @@ def run_sweep(
             [exc for _, exc in failed],
         )
     return [cell_path(out_dir, c) for c in cells]
+
+
+def _unique_cells(cells: list[Cell]) -> list[Cell]:
+    """``cells`` with each cell once (a repeated cell, e.g. from two `cells_for` lists
+    joined, is run once); a ValueError, before any work, when two different cells share a
+    `Cell.key`: their results would be written to one file, the second over the first."""
+    seen: dict[str, Cell] = {}
+    unique = []
+    for c in cells:
+        other = seen.get(c.key)
+        if other is None:
+            seen[c.key] = c
+            unique.append(c)
+        elif other != c:
+            raise ValueError(
+                f"cells: two different cells share the key and result file stem {c.key!r} "
+                f"(scenario {other.scenario_name!r} with planner {other.planner_name!r} and "
+                f"scenario {c.scenario_name!r} with planner {c.planner_name!r}, with other "
+                "scenario values, planner specs or step counts); rename one"
+            )
+    return unique
 
 
 LOCK_NAME = ".uavobs-sweep.lock"
@@ -676,9 +722,25 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
     except ImportError:  # pragma: no cover
         yield
         return
-    with open(os.path.join(out_dir, LOCK_NAME), "a+b") as fh:
+    import stat
+
+    path = os.path.join(out_dir, LOCK_NAME)
+    try:  # never through a link: a received folder's lock file may point anywhere
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666)
+    except OSError:
+        if os.path.islink(path):
+            raise ValueError(
+                f"out_dir: {path} is a symbolic link (to {os.readlink(path)!r}), not a "
+                "sweep's lock file; remove it"
+            ) from None
+        raise
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ValueError(
+                f"out_dir: {path} is not a regular file, so not a sweep's lock; remove it"
+            )
         try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise BlockingIOError(
                 f"out_dir: another sweep is writing into {out_dir}; wait for it to end, or "
@@ -692,7 +754,9 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
             yield
         finally:
             if locked:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+                fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
 
 
 def _remove_stale_temporaries(out_dir: str, cells: list[Cell]) -> None:
@@ -742,6 +806,11 @@ def _run_sweep_locked(
     ``scheduler`` is given. Returns the failed cells' (key, error) with ``errors="continue"``
     (with ``"raise"`` the first error is raised)."""
     todo = [c for c in cells if not _done(out_dir, c)]
+    # a folder in the way of a result, refused before any work (not after the cells before
+    # it and the cell itself ran)
+    check_not_folders(
+        (cell_path(out_dir, c) + ext for c in todo for ext in (".json", ".npz")), "out_dir"
+    )
     if todo and (scheduler is not None or jobs > 1):
         _check_sendable(todo)
     _remove_stale_temporaries(out_dir, todo)
@@ -836,14 +905,22 @@ def load_results(cells: list[Cell], out_dir: str | os.PathLike) -> dict[str, Any
     runs = {}
     for c in cells:
         base = cell_path(out_dir, c)
-        if not _done(out_dir, c):  # raises for another cell's
-            if Run.is_complete(base):
+        run = _saved_run(out_dir, c)  # raises for another cell's
+        if run is None:
+            try:
+                Run.load(base)
+            except FileNotFoundError:
+                why = ""
+            except (OSError, ValueError) as exc:  # say why: unreadable, damaged, mixed
+                why = f" ({exc})"
+            else:
                 raise ValueError(
                     f"{base}.json: not known to be cell {c.key}'s (no cell fingerprint, or no "
                     "digest of its .npz); run_sweep(cells, out_dir) recomputes it"
                 )
             raise FileNotFoundError(
-                f"{base}: no complete result of cell {c.key}; run run_sweep(cells, out_dir) first"
+                f"{base}: no complete result of cell {c.key}{why}; run run_sweep(cells, "
+                "out_dir) first"
             )
-        runs[c.key] = Run.load(base)
+        runs[c.key] = run
     return runs

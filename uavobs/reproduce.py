@@ -534,10 +534,15 @@ def reproduce(
     runs_dir = os.path.join(out_dir, "runs")
     cells = cells_for({"paper": scenario}, PLANNERS, seed_list)
     say(f"closed loop: {len(cells)} runs ({len(PLANNERS)} planners x {seeds} seeds) in {runs_dir}")
-    from uavobs.experiments import cell_path
-    from uavobs.simulation import Run
+    from uavobs.experiments import _done
 
-    n_cached = sum(Run.is_complete(cell_path(runs_dir, c)) for c in cells)
+    def cached(cell) -> bool:  # what run_sweep will reuse, not every complete file
+        try:
+            return _done(runs_dir, cell)
+        except ValueError:  # another cell's: run_sweep refuses it, with this message
+            return False
+
+    n_cached = sum(cached(c) for c in cells) if os.path.isdir(runs_dir) else 0
     run_sweep(
         cells,
         runs_dir,

@@ -257,22 +257,11 @@ class Run:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Run:
-        """Read a run written by ``save`` (give the base path or either file)."""
+        """Read a run written by ``save`` (give the base path or either file); a ValueError
+        naming the file when it is not a whole, well-formed run (an array missing, or of
+        another type or shape than a run of its step count has, a field of the wrong type)."""
         base = _run_base(path)
-        meta, data = _read_run_files(base)
-        try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                arrays = {k: z[k] for k in z.files}
-        except (ValueError, OSError, zipfile.BadZipFile) as exc:
-            raise ValueError(f"{base}.npz: not readable as a uavobs run ({exc})") from None
-        sc = Scenario.from_dict(meta["scenario"], degrees=False)
-        return cls(
-            scenario=sc,
-            seed=meta["seed"],
-            planner=meta["planner"],
-            arrays=arrays,
-            meta=meta.get("meta", {}),
-        )
+        return _run_from(base, *_read_run_files(base))
 
     @staticmethod
     def saved_metadata(path: str | os.PathLike) -> dict[str, Any] | None:
@@ -342,12 +331,84 @@ def _run_base(path: str | os.PathLike) -> str:
     return base
 
 
+# the shape of each array of a Run after its first axis, which has K + 1 rows for the state
+# series and K for the step series (K = len(controls))
+_STATE_SHAPES: dict[str, tuple[int, ...]] = {
+    "time": (),
+    "positions": (2,),
+    "headings": (),
+    "estimates": (3,),
+    "covariances": (3, 3),
+    "localization_error": (),
+    "bias_error": (),
+    "nees": (),
+}
+_STEP_SHAPES: dict[str, tuple[int, ...]] = {
+    k: ((2,) if k == "controls" else ()) for k in ARRAYS if k not in _STATE_SHAPES
+}
+_OPTIONAL_ARRAYS = ("solver_failures", "fallbacks")  # not in runs saved before 0778953
+
+
+def _run_from(base: str, meta: dict[str, Any], data: bytes) -> Run:
+    """The `Run` of the checked .json document ``meta`` and the .npz bytes ``data``
+    (`_read_run_files`); ValueError naming the file for anything a run cannot be."""
+    import zlib
+
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        raise ValueError(f"{base}.npz: not readable as a uavobs run ({exc})") from None
+    missing = [k for k in ARRAYS if k not in arrays and k not in _OPTIONAL_ARRAYS]
+    if missing:
+        raise ValueError(f"{base}.npz: not a complete uavobs run (no {', '.join(missing)})")
+    c = arrays["controls"]
+    K = c.shape[0] if c.ndim == 2 else 0
+    for name, a in arrays.items():
+        if name in _STATE_SHAPES:
+            want = (K + 1, *_STATE_SHAPES[name])
+        elif name in _STEP_SHAPES:
+            want = (K, *_STEP_SHAPES[name])
+        else:
+            continue  # an array of the caller's own
+        if a.dtype.kind not in "biuf" or a.shape != want or (name == "controls" and K < 1):
+            raise ValueError(
+                f"{base}.npz: {name} is a {a.dtype} array of shape {a.shape}; a run of "
+                f"{len(c)} steps (the rows of controls) has a numeric one of shape {want}"
+            )
+    seed = meta["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"{base}.json: seed must be an integer >= 0, got {seed!r}")
+    extra = meta.get("meta")
+    extra = {} if extra is None else extra  # no "meta", or null: none recorded
+    for name, value in (("planner", meta["planner"]), ("meta", extra)):
+        if not isinstance(value, dict):
+            raise ValueError(f"{base}.json: {name} must be a mapping, got {type(value).__name__}")
+    try:
+        sc = Scenario.from_dict(meta["scenario"], degrees=False)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{base}.json: {exc}") from None
+    return Run(scenario=sc, seed=seed, planner=meta["planner"], arrays=arrays, meta=extra)
+
+
+def _read_regular(path: str) -> bytes:
+    """The bytes of ``path``; ValueError unless it is a regular file (a FIFO under a result's
+    name blocked the read for ever, a link to a device such as /dev/zero never ended it)."""
+    import stat
+
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+            raise ValueError(f"{path}: not a regular file, so not a saved run")
+        return fh.read()
+
+
 def _read_run_files(base: str) -> tuple[dict[str, Any], bytes]:
     """Read and check ``base.json`` and the bytes of ``base.npz``; ValueError if they differ."""
+    text = _read_regular(base + ".json")
     try:
-        with open(base + ".json", encoding="utf-8") as fh:
-            meta = json.load(fh)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        meta = json.loads(text.decode("utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
         raise ValueError(f"{base}.json: not readable as a uavobs run ({exc})") from None
     if not isinstance(meta, dict) or meta.get("format") != RUN_FORMAT:
         found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
@@ -355,8 +416,7 @@ def _read_run_files(base: str) -> tuple[dict[str, Any], bytes]:
     missing = [k for k in ("scenario", "seed", "planner") if k not in meta]
     if missing:
         raise ValueError(f"{base}.json: not a complete uavobs run (no {', '.join(missing)})")
-    with open(base + ".npz", "rb") as fh:
-        data = fh.read()
+    data = _read_regular(base + ".npz")
     digest = meta.get("npz_sha256")  # absent in runs saved before it was recorded
     if digest is not None and hashlib.sha256(data).hexdigest() != digest:
         raise ValueError(
