@@ -1,4 +1,5 @@
 import importlib.util
+import os
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -8,6 +9,12 @@ import numpy as np
 import pytest
 
 from uavobs import Scenario
+
+# Hypothesis keeps its example database and caches in ./.hypothesis of whatever folder
+# pytest runs in; keep them in the repository's (git-ignored) one, wherever it starts
+os.environ.setdefault(
+    "HYPOTHESIS_STORAGE_DIRECTORY", str(Path(__file__).resolve().parents[1] / ".hypothesis")
+)
 
 
 @pytest.fixture
@@ -44,7 +51,9 @@ REFERENCE_TIE_ORDER = "affea2f401679868"
 README's demo output) were made: numpy 2.x on an AVX2 CPU without AVX-512."""
 
 same_tie_order = pytest.mark.skipif(
-    quicksort_tie_order() != REFERENCE_TIE_ORDER,
+    # UAVOBS_REQUIRE_TIE_ORDER=1 (a CI meant to check the pinned numbers): run them anyway
+    quicksort_tie_order() != REFERENCE_TIE_ORDER
+    and os.environ.get("UAVOBS_REQUIRE_TIE_ORDER") != "1",
     reason=(
         f"numpy {np.__version__} orders quicksort ties differently on this CPU (digest "
         f"{quicksort_tie_order()}, not {REFERENCE_TIE_ORDER}): per-seed numbers differ from "

@@ -37,6 +37,15 @@ def _same(a, b):
             np.testing.assert_array_equal(a[k].arrays[name], b[k].arrays[name])
 
 
+@pytest.fixture
+def dask_scratch(tmp_path_factory):
+    """Scratch folders of a LocalCluster's scheduler and workers under pytest's tmp_path:
+    by default dask makes $TMPDIR/dask-scratch-space, which outlives the session."""
+    dask = pytest.importorskip("dask")
+    with dask.config.set({"temporary-directory": str(tmp_path_factory.mktemp("dask"))}):
+        yield
+
+
 def test_cells_product_and_keys():
     cells = _cells()
     assert len(cells) == 6
@@ -94,6 +103,7 @@ def test_kill_and_resume_recomputes_only_missing(tmp_path):
     _same(load_results(cells, out), load_results(cells, fresh))
 
 
+@pytest.mark.usefixtures("dask_scratch")
 def test_dask_local_cluster_same_results(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     cells = _cells(seeds=(0, 1))
@@ -106,6 +116,7 @@ def test_dask_local_cluster_same_results(tmp_path):
     _same(load_results(cells, tmp_path / "local"), load_results(cells, tmp_path / "dask"))
 
 
+@pytest.mark.usefixtures("dask_scratch")
 def test_dask_workers_need_not_see_out_dir(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
 
@@ -474,6 +485,7 @@ def test_run_sweep_checks_errors_and_worker_timeout(tmp_path, kwargs, error, mes
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.usefixtures("dask_scratch")
 def test_a_scheduler_without_workers_is_a_timeout_not_a_hang(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(
@@ -547,6 +559,7 @@ def test_cli_checks_worker_timeout(tmp_path, capsys, extra, message):
     assert capsys.readouterr().err == f"uavobs: error: {message}\n"
 
 
+@pytest.mark.usefixtures("dask_scratch")
 def test_errors_continue_on_a_dask_cluster(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     paper = {"paper": Scenario.paper()}
@@ -867,6 +880,7 @@ def test_read_only_arrays_stay_read_only_in_copies():
             assert not a.flags.writeable
 
 
+@pytest.mark.usefixtures("dask_scratch")
 def test_errors_continue_collects_a_failed_save_on_a_dask_cluster(tmp_path, monkeypatch):
     distributed = pytest.importorskip("dask.distributed")
     from uavobs.simulation import Run

@@ -204,7 +204,10 @@ def test_pymoo_sorting_crashes_on_minus_inf_with_three_objectives():
         "F = rng.random((60, 3)); F[rng.random(F.shape) < 0.05] = -np.inf\n"
         "NonDominatedSorting().do(F)\n"
     )
-    crashed = subprocess.run([sys.executable, "-c", code], capture_output=True).returncode != 0
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    # killed by a signal is the crash; a Python error (pymoo moved the class) is no answer
+    assert proc.returncode <= 0, proc.stderr[-2000:]
+    crashed = proc.returncode < 0
     import moocore
 
     if not crashed:

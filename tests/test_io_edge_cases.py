@@ -382,15 +382,19 @@ sys.exit(main({[a.replace("{n}", "4") for a in base]!r}))
         assert "4 steps" in now["run_moo1_grid_seed0_summary.txt"].decode()
 
 
-def test_a_folder_named_like_an_output_file_is_refused_before_the_run(tmp_path, capsys):
+def test_a_folder_named_like_an_output_file_is_refused_before_the_run(
+    tmp_path, capsys, monkeypatch
+):
     # found by review: the clash was found only after every step had been computed
     out = tmp_path / "d"
     (out / "run_moo1_grid_seed0_summary.txt").mkdir(parents=True)
-    import time
+    import uavobs.simulation
 
-    t0 = time.perf_counter()
+    def no_run(*args, **kwargs):  # not a wall-clock bound: the run must not start at all
+        raise AssertionError("the run started before the clash was found")
+
+    monkeypatch.setattr(uavobs.simulation, "simulate", no_run)
     argv = ["simulate", "--algorithm", "grid", "--steps", "300", "--out", str(out), "--quiet"]
     assert main(argv) == 2
-    assert time.perf_counter() - t0 < 5.0  # 300 grid steps take far longer
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "run_moo1_grid_seed0_summary.txt: a folder has" in err

@@ -252,6 +252,7 @@ def test_feasible_on_bnh():
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,  # only the unmet target, not a crash, is the expected failure
     reason="MOEDO (paper variant) finds no feasible point on MW1 at 25k evaluations, pop 100, "
     "seed 1 (min CV 1.696; feasible in 1 of 11 seeds): EDO's exploitation moves collapse "
     "variables to the lower bound and the swarm stagnates",

@@ -371,6 +371,7 @@ def test_mw1_feasible_with_cv_front(seed):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,  # only the unmet target, not a crash, is the expected failure
     reason="with the strict 'min_cv' repository one leader collapses the swarm on MW1; "
     "no feasible solution in seeds 1-10 at 25k evaluations",
 )
@@ -395,6 +396,7 @@ def zdt1_igd():
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,  # only the unmet target, not a crash, is the expected failure
     reason="measured median IGD 0.024 (0.0239, 0.0227, 0.0240): the paper's velocity "
     "reversal at the bounds slows convergence to ZDT1's optimum on x_i = 0 (repository "
     "median g-1 0.047, against 0.0098 when clipping keeps the velocity); the authors' "

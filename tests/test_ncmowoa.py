@@ -347,7 +347,9 @@ MW1_NOTE = (
         "mw2",
         "mw3",
         "bnh",
-        pytest.param("mw1", marks=pytest.mark.xfail(strict=True, reason=MW1_NOTE)),
+        pytest.param(
+            "mw1", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=MW1_NOTE)
+        ),
     ],
 )
 def test_finds_feasible_solutions_at_25k_evaluations(name):

@@ -15,6 +15,9 @@ def test_notebook_executes(path, monkeypatch, tmp_path):
     monkeypatch.setenv("UAVOBS_NOTEBOOK_QUICK", "1")
     # the kernel's own backend (inline), as a user gets it: figures must show
     monkeypatch.delenv("MPLBACKEND", raising=False)
+    # a fresh IPython profile: the user's ~/.ipython startup files and kernel config would
+    # run in the kernel (one forcing Agg leaves no figure), and none is written into $HOME
+    monkeypatch.setenv("IPYTHONDIR", str(tmp_path / "ipython"))
     nb = nbformat.read(path, as_version=4)
     client = nbclient.NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}

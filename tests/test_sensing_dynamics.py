@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavobs.barrier import barrier_constraint
@@ -10,6 +10,7 @@ from uavobs.dynamics import nominal_position, step
 from uavobs.sensing import bearing, measure_bearing, wrap
 
 
+@settings(deadline=None)  # as the suite's other @given tests: a loaded host stalls 200 ms
 @given(st.floats(-1e6, 1e6, allow_nan=False))
 def test_wrap_range_and_idempotent(a):
     w = wrap(a)

@@ -304,15 +304,21 @@ def test_a_decision_rule_with_slots_is_recorded(paper):
     assert run.planner["decision_settings"] == {"k": 0}
 
 
-def test_cli_main_leaves_a_drawing_callers_backend(monkeypatch):
+def test_cli_main_leaves_a_drawing_callers_backend():
     import matplotlib
-    import matplotlib.pyplot  # noqa: F401 (a caller that has drawn)
+    import matplotlib.pyplot as plt  # a caller that has drawn
 
     from uavobs import cli
 
+    # a backend other than Agg: on a headless machine pyplot picks Agg itself, the backend
+    # the CLI sets, and the check passed whether or not the CLI kept the caller's
     before = matplotlib.get_backend()
-    assert cli.main(["simulate", "--filter", "bogus"]) == 2
-    assert matplotlib.get_backend() == before
+    plt.switch_backend("svg")
+    try:
+        assert cli.main(["simulate", "--filter", "bogus"]) == 2
+        assert matplotlib.get_backend() == "svg"
+    finally:
+        plt.switch_backend(before)
 
 
 class KeywordPlanner(FixedPlanner):
