@@ -236,3 +236,23 @@ def test_an_all_feasible_optimum_is_picked_from_as_before(name):
     assert feasible and plan.feasible
     np.testing.assert_array_equal(plan.front_X, Xo)
     np.testing.assert_array_equal(plan.front_F, Fo)
+
+
+class NamedReals(Problem):
+    """A real-vector problem that also names its variables (all Real, bounds as vectors):
+    pymoo's NSGA2 runs it as a vector problem, and so did NCMOWOA, MOPSO and MOEDO."""
+
+    def __init__(self):
+        variables = {"a": Real(bounds=(0, 1)), "b": Real(bounds=(0, 1))}
+        super().__init__(vars=variables, n_obj=2, xl=np.zeros(2), xu=np.ones(2))
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = np.column_stack([X[:, 0], 1 - X[:, 0] + X[:, 1] ** 2])
+
+
+@pytest.mark.parametrize("cls", [NCMOWOA, MOPSO, MOEDO])
+def test_named_real_variables_with_bound_vectors_still_run(cls):
+    # found by review: refused as "mixed variables (Real)", though nothing in it is mixed
+    res = minimize(NamedReals(), cls(pop_size=10), ("n_gen", 3), seed=1)
+    assert res.F is not None and np.all(np.isfinite(res.F))
+    assert ncmowoa_arrays(NamedReals(), pop_size=10, n_iter=2, seed=1).F.shape[1] == 2

@@ -350,3 +350,68 @@ def test_a_folder_in_the_way_of_a_result_is_refused_before_any_run(tmp_path, ext
     assert not [
         n for n in os.listdir(tmp_path) if n.endswith((".json", ".npz")) and "seed2" not in n
     ]
+
+
+# found by review of the checks above
+
+
+def test_results_are_read_in_binary_mode_where_os_open_has_text_mode(tmp_path, monkeypatch):
+    # found by review: os.open opens in text mode on Windows unless given O_BINARY (CR LF
+    # read as LF, Ctrl-Z ends the read): every .npz failed its digest there. A stand-in
+    # O_BINARY bit, removed before the real os.open, tells whether the reader asks for it
+    cells = _cells()
+    run_sweep(cells, tmp_path)
+    fake = 1 << 28
+    monkeypatch.setattr(os, "O_BINARY", fake, raising=False)
+    real_open, asked = os.open, []
+
+    def recording_open(path, flags, *args, **kwargs):
+        asked.append(flags)
+        return real_open(path, flags & ~fake, *args, **kwargs)
+
+    monkeypatch.setattr(os, "open", recording_open)
+    Run.load(cell_path(tmp_path, cells[0]))
+    assert asked and all(f & fake for f in asked)
+
+
+def test_a_folder_under_a_result_name_is_named_not_a_file_descriptor(tmp_path):
+    # found by review: os.fdopen of a folder raised IsADirectoryError naming the descriptor
+    # ("Is a directory: 3") before the regular-file check ran
+    cells = _cells()
+    run_sweep(cells, tmp_path)
+    base = cell_path(tmp_path, cells[0])
+    os.remove(base + ".npz")
+    os.mkdir(base + ".npz")
+    with pytest.raises(ValueError, match=re.escape(base + ".npz") + ": not a regular file"):
+        Run.load(base)
+    with pytest.raises(FileNotFoundError, match="not a regular file"):
+        load_results(cells, tmp_path)
+
+
+@pytest.mark.parametrize("controls", [np.float64(1.0), np.zeros((2, 2, 2))])
+def test_controls_of_another_rank_are_no_run_not_a_type_error(tmp_path, controls):
+    # found by review: the message took len() of a 0-d controls array (TypeError), which
+    # escaped Run.load, the resume check and load_results
+    cells = _cells()
+    run_sweep(cells, tmp_path)
+    base = cell_path(tmp_path, cells[0])
+    with np.load(base + ".npz") as z:
+        a = {k: z[k] for k in z.files}
+    _rewrite(base, {**a, "controls": controls})
+    with pytest.raises(ValueError, match=r"\.npz: .* is a float64 array"):
+        Run.load(base)
+    assert not _done(str(tmp_path), cells[0])
+    run_sweep(cells, tmp_path)  # recomputed
+    assert load_results(cells, tmp_path)[cells[0].key].n_steps == 1
+
+
+def test_two_lists_with_keys_differing_only_in_case_are_refused_by_run_sweep(tmp_path):
+    # found by review: cells_for refuses them within one call, run_sweep did not when two
+    # cells_for lists were joined (one file on macOS and Windows, the second over the first)
+    sc = Scenario.paper()
+    spec = {"g": {"kind": "grid", "objective": "separation", "n": 3}}
+    a = cells_for({"paper": sc}, spec, [0], steps=1)
+    b = cells_for({"Paper": sc}, spec, [0], steps=1)
+    with pytest.raises(ValueError, match="differ only in case"):
+        run_sweep(a + b, tmp_path / "out")
+    assert not (tmp_path / "out").exists()

@@ -693,16 +693,24 @@ def _unique_cells(cells: list[Cell]) -> list[Cell]:
     seen: dict[str, Cell] = {}
     unique = []
     for c in cells:
-        other = seen.get(c.key)
+        # case-folded, as cells_for checks: keys differing only in case name one file on a
+        # case-insensitive file system (macOS and Windows by default)
+        other = seen.get(c.key.lower())
         if other is None:
-            seen[c.key] = c
+            seen[c.key.lower()] = c
             unique.append(c)
         elif other != c:
+            case = (
+                f"; {other.key!r} and {c.key!r} differ only in case, one file on a "
+                "case-insensitive file system"
+                if other.key != c.key
+                else ", with other scenario values, planner specs or step counts"
+            )
             raise ValueError(
                 f"cells: two different cells share the key and result file stem {c.key!r} "
                 f"(scenario {other.scenario_name!r} with planner {other.planner_name!r} and "
-                f"scenario {c.scenario_name!r} with planner {c.planner_name!r}, with other "
-                "scenario values, planner specs or step counts); rename one"
+                f"scenario {c.scenario_name!r} with planner {c.planner_name!r}{case}); "
+                "rename one"
             )
     return unique
 

@@ -374,7 +374,8 @@ def _run_from(base: str, meta: dict[str, Any], data: bytes) -> Run:
         if a.dtype.kind not in "biuf" or a.shape != want or (name == "controls" and K < 1):
             raise ValueError(
                 f"{base}.npz: {name} is a {a.dtype} array of shape {a.shape}; a run of "
-                f"{len(c)} steps (the rows of controls) has a numeric one of shape {want}"
+                f"{c.shape[0] if c.ndim else 0} steps (the rows of controls) has a numeric "
+                f"one of shape {want}"
             )
     seed = meta["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -396,10 +397,18 @@ def _read_regular(path: str) -> bytes:
     name blocked the read for ever, a link to a device such as /dev/zero never ended it)."""
     import stat
 
-    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    with os.fdopen(fd, "rb") as fh:
-        if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+    # O_BINARY: on Windows os.open opens in text mode (CR LF read as LF, Ctrl-Z ends the
+    # read); O_NONBLOCK (POSIX): a FIFO opens at once instead of waiting for a writer
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    fd = os.open(path, flags)
+    try:  # checked on the descriptor, before fdopen (which refuses a folder by fd number)
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
             raise ValueError(f"{path}: not a regular file, so not a saved run")
+        fh = os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+    with fh:
         return fh.read()
 
 

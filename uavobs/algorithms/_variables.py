@@ -17,6 +17,13 @@ def check_vector_problem(owner: str, problem: Any) -> None:
     """
     variables = getattr(problem, "vars", None)
     if variables:
+        from pymoo.core.variable import Real
+
+        bounds = (getattr(problem, "xl", None), getattr(problem, "xu", None))
+        if all(isinstance(v, Real) for v in dict(variables).values()) and not any(
+            isinstance(b, dict) for b in bounds
+        ):
+            return  # real variables with bound vectors: a real-vector problem that names them
         kinds = sorted({type(v).__name__ for v in dict(variables).values()})
         raise TypeError(
             f"{owner}: the problem has mixed variables ({', '.join(kinds)}: Problem(vars=...)), "
