@@ -398,3 +398,62 @@ def test_a_folder_named_like_an_output_file_is_refused_before_the_run(
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "run_moo1_grid_seed0_summary.txt: a folder has" in err
+
+
+def test_stale_temporaries_of_the_targets_are_removed_fresh_ones_kept(tmp_path):
+    # found by review: a SIGKILL during a report's or the CLI's write left hidden
+    # temporaries in --out that nothing removed (a sweep removes only its cells' own)
+    import time
+
+    from uavobs import _io
+
+    target = tmp_path / "report.md"
+    old = tmp_path / ".report.md.abcd1234.tmp"
+    fresh = tmp_path / ".report.md.efgh5678.tmp"
+    other = tmp_path / ".table3.csv.abcd1234.tmp"
+    for p in (old, fresh, other):
+        p.write_bytes(b"partial")
+    past = time.time() - _io.STALE_TEMPORARY_S - 60
+    for p in (old, other):
+        os.utime(p, (past, past))
+    _io.atomic_write_files({target: "no cleanup"})
+    assert old.exists()  # not asked to (a sweep's saves do not scan their folder)
+    _io.atomic_write_files({target: "new"}, remove_stale=True)
+    assert target.read_text() == "new"
+    assert not old.exists()  # a killed write's, of this target, long ago
+    assert fresh.exists()  # may be a live write's
+    assert other.exists()  # another target's
+
+
+def test_a_folder_that_refuses_the_temporary_names_the_target(tmp_path, monkeypatch):
+    # found by review: the error named the hidden temporary (root ignores modes, so the
+    # refusal is simulated)
+    import tempfile
+
+    from uavobs import _io
+
+    def refuse(*args, dir=None, prefix="", suffix="", **kwargs):
+        raise PermissionError(13, "Permission denied", os.path.join(dir, prefix + "x" + suffix))
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    target = tmp_path / "run.json"
+    with pytest.raises(PermissionError) as info:
+        _io.atomic_write_files({target: "x"})
+    assert info.value.filename == str(target)
+
+
+def test_the_folder_is_synced_after_the_renames(tmp_path, monkeypatch):
+    import stat
+
+    from uavobs import _io
+
+    synced = []
+    real = os.fsync
+
+    def recording(fd):
+        synced.append(stat.S_ISDIR(os.fstat(fd).st_mode))
+        return real(fd)
+
+    monkeypatch.setattr(os, "fsync", recording)
+    _io.atomic_write_files({tmp_path / "a": "1", tmp_path / "b": "2"})
+    assert synced == [False, False, True]  # both files, then their folder once

@@ -39,30 +39,44 @@ def check_not_folders(paths: Iterable[str | os.PathLike], name: str | None = Non
             raise ValueError(f"{lead}cannot write {path}: a folder has that name")
 
 
-def atomic_write_files(files: dict[str, bytes | str]) -> None:
-    """Write several files as one set: every file lands complete, or none is touched.
+def atomic_write_files(files: dict[str, bytes | str], remove_stale: bool = False) -> None:
+    """Write several files as one set: no file is ever half written under its name, and an
+    error or a catchable signal leaves either the old set or the new one.
 
     Each file is first written to a hidden temporary file beside its target and synced;
     only when all are written are they renamed into place, one rename after the other with
     SIGINT (Ctrl-C) and SIGTERM (``kill``, ``timeout``, a cluster's pre-emption) held back,
-    so a kill or an error while writing leaves the old files (if any) as they were, and no
-    mix of old and new members. A target that is a folder is
-    refused before anything is written. ``str`` values are written as UTF-8.
+    so a kill or an error while writing leaves the old files (if any) as they were; the
+    folders are then synced (POSIX), so that the renames outlive a power loss. What this
+    cannot rule out: a SIGKILL or a power loss in the microseconds between two renames, or
+    a rename failing part-way, leaves some members new and the others old (each whole).
+    A target that is a folder is refused before anything is written. With ``remove_stale``
+    (the CLI's and the report's outputs; a sweep removes its cells' own when it starts,
+    rather than scanning its folder at every save), temporaries of these targets that a
+    killed write left more than `STALE_TEMPORARY_S` ago are removed first. ``str`` values
+    are written as UTF-8.
     """
     targets = {
         os.fspath(p): (v.encode("utf-8") if isinstance(v, str) else v) for p, v in files.items()
     }
     check_not_folders(targets)
     staged: list[tuple[str, str]] = []
+    folders: dict[str, None] = {}
     try:
         for path, data in targets.items():
             folder = os.path.dirname(os.path.abspath(path))
             os.makedirs(folder, exist_ok=True)
+            folders[folder] = None
+            if remove_stale:
+                _remove_stale_temporaries(path)
             # hidden, and ending in ".tmp" rather than the final suffix, so that a file left by a
             # kill is never mistaken for a result (e.g. by a "*.json" glob)
-            fd, tmp = tempfile.mkstemp(
-                dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp"
-            )
+            try:
+                fd, tmp = tempfile.mkstemp(
+                    dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp"
+                )
+            except OSError as exc:  # name the target, not the temporary (read-only folder)
+                raise OSError(exc.errno, exc.strerror, path) from exc
             staged.append((tmp, path))
             try:
                 os.chmod(tmp, 0o666 & ~_UMASK)
@@ -80,10 +94,59 @@ def atomic_write_files(files: dict[str, bytes | str]) -> None:
                 tmp, path = staged[0]
                 os.replace(tmp, path)
                 staged.pop(0)
+        for folder in folders:
+            _sync_folder(folder)
     finally:
         for tmp, _ in staged:
             if os.path.exists(tmp):
                 os.unlink(tmp)
+
+
+STALE_TEMPORARY_S = 3600.0
+"""Age [s] after which `atomic_write_files` takes a hidden temporary of one of its targets
+for one a killed write left behind (a live write renames its temporaries within seconds)."""
+
+
+def _remove_stale_temporaries(path: str) -> None:
+    """Remove ".<name>.<random>.tmp" files beside ``path`` (of its name) older than
+    `STALE_TEMPORARY_S`: what a SIGKILL during an earlier write of it left."""
+    import time
+
+    folder, name = os.path.split(os.path.abspath(path))
+    prefix = f".{name}."
+    cutoff = time.time() - STALE_TEMPORARY_S
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        n = entry.name
+        # ".<name>." + 8 random characters (tempfile's) + ".tmp"
+        if n.startswith(prefix) and n.endswith(".tmp") and len(n) == len(prefix) + 12:
+            try:
+                if entry.is_file(follow_symlinks=False) or entry.is_symlink():
+                    if entry.stat(follow_symlinks=False).st_mtime < cutoff:
+                        os.unlink(entry.path)
+            except OSError:
+                pass
+
+
+def _sync_folder(folder: str) -> None:
+    """fsync a folder, so that the renames into it are on disk (POSIX; elsewhere, or where
+    the file system refuses, a no-op)."""
+    flag = getattr(os, "O_DIRECTORY", None)
+    if flag is None:
+        return
+    try:
+        fd = os.open(folder, os.O_RDONLY | flag)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 class _signals_held:

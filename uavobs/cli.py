@@ -256,7 +256,7 @@ def _cmd_map(a: argparse.Namespace) -> int:
         for x, y, j in zip(gx.ravel(), gy.ravel(), mp.J.ravel(), strict=True):
             w.writerow([f"{x:g}", f"{y:g}", f"{j:.6g}", f"{mp.process_std:g}", f"{bstd:g}"])
     png = png_bytes(plot_observability_maps(maps), dpi=120)
-    atomic_write_files({csv_path: buf.getvalue(), png_path: png})
+    atomic_write_files({csv_path: buf.getvalue(), png_path: png}, remove_stale=True)
     for mp in maps:
         print(
             f"process std {mp.process_std:g} m, bearing std {bstd:g} deg: "
@@ -372,7 +372,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
         ]
     )
     files[f"{base}_summary.txt"] = (text + "\n").encode("utf-8")
-    atomic_write_files(files)
+    atomic_write_files(files, remove_stale=True)
     print(text)
     print(f"wrote {base}{', '.join(_RUN_FILE_ENDS)}")
     return 0

@@ -822,7 +822,7 @@ def reproduce(
     )
     itae_table = {a: {k: [_metric(r, k) for r in alg_runs[a]] for k in keys} for a in PAPER_ALGOS}
     files[os.path.join(out_dir, "fig15_itae.png")] = png_bytes(plot_itae_bars(itae_table, keys))
-    atomic_write_files(files)
+    atomic_write_files(files, remove_stale=True)
     return {
         "report": report,
         "table3": table3_rows,
