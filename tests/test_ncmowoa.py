@@ -358,10 +358,13 @@ def test_finds_feasible_solutions_at_25k_evaluations(name):
         problem = get_problem(name)
         res = minimize(problem, NCMOWOA(pop_size=100), ("n_gen", 250), seed=seed)
         X = res.pop.get("X")
-        assert np.all(X >= problem.xl) and np.all(X <= problem.xu)
+        # invariants by pytest.fail, not assert: the xfail of mw1 expects an AssertionError
+        # from the target below only, so a broken invariant fails there too
+        if not (np.all(X >= problem.xl) and np.all(X <= problem.xu)):
+            pytest.fail(f"seed {seed}: a solution outside the bounds")
         found.append(0 if res.F is None else len(res.F))
-        if res.F is not None:
-            assert np.all(res.CV <= 0.0)
+        if res.F is not None and not np.all(res.CV <= 0.0):
+            pytest.fail(f"seed {seed}: an infeasible solution in the optimum")
     assert min(found) >= 1, found
 
 
