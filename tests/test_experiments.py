@@ -950,3 +950,60 @@ def test_a_cell_error_keeps_its_cause_and_one_cell_says_so(tmp_path):
     with pytest.raises(ExceptionGroup, match=r"^the cell failed") as group:
         run_sweep(cells, tmp_path / "b", errors="continue")
     assert isinstance(group.value.exceptions[0].__cause__, KeyError)
+
+
+class DyingPlanner:
+    """A planner whose worker process dies at step 1 (a segfault or an out-of-memory kill,
+    as the OS does it: SIGKILL); never run in the test's own process."""
+
+    def __init__(self, parent: int) -> None:
+        self.parent = parent
+
+    def plan(self, state):
+        from uavobs.planners import GridPlanner
+
+        if state.k == 1 and os.getpid() != self.parent:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return GridPlanner("separation", n=5).plan(state)
+
+    def describe(self):
+        return {"planner": "dying"}
+
+
+def _dying_cells():
+    paper = {"paper": Scenario.paper()}
+    good = cells_for(paper, {"g": PLANNERS["grid_sep"]}, [0, 1, 2], steps=2)
+    spec = {"kind": "test_experiments:DyingPlanner", "parent": os.getpid()}
+    bad = cells_for(paper, {"dying": spec}, [5], steps=3)
+    return good, bad
+
+
+def test_errors_continue_survives_a_dying_worker_and_names_its_cell(tmp_path):
+    # found by review: a worker process that died took the whole "continue" sweep with it
+    # (loky's TerminatedWorkerError for the pool), the other cells unsaved
+    good, bad = _dying_cells()
+    cells = [good[0], bad[0], good[1], good[2]]
+    with pytest.raises(ExceptionGroup, match=r"^1 of 4 cells failed") as info:
+        run_sweep(cells, tmp_path, jobs=2, errors="continue")
+    (error,) = info.value.exceptions
+    from concurrent.futures import BrokenExecutor
+
+    assert isinstance(error, BrokenExecutor)
+    assert error.__notes__ == ["in cell paper__dying__seed5__steps3"]
+    fresh = tmp_path / "fresh"
+    run_sweep(good, fresh)
+    _same(load_results(good, tmp_path), load_results(good, fresh))
+
+
+def test_a_dying_worker_still_stops_a_raise_sweep_and_the_cli_says_so_in_one_line(tmp_path, capsys):
+    from concurrent.futures import BrokenExecutor
+
+    good, bad = _dying_cells()
+    with pytest.raises(BrokenExecutor):
+        run_sweep([bad[0], *good], tmp_path, jobs=2)
+    # the CLI: the machine's trouble, one line and exit 1 (it was a traceback)
+    from uavobs import cli
+
+    group = ExceptionGroup("1 of 4 cells failed (the others are saved)", [BrokenExecutor("x")])
+    line, code = cli._group_line(group)
+    assert code == 1 and line.startswith("1 of 4 cells failed (the others are saved): x")

@@ -11,6 +11,7 @@ import re
 import sys
 import tempfile
 from collections.abc import Sequence
+from concurrent.futures import BrokenExecutor
 
 from numpy.linalg import LinAlgError
 
@@ -480,7 +481,8 @@ def _message(exc: BaseException) -> str:
 
 
 _INPUT_ERRORS = (UsageError, ValueError)
-_MACHINE_ERRORS = (OSError, ArithmeticError, ImportError)
+# BrokenExecutor: a local worker process died (a crash, an out-of-memory kill)
+_MACHINE_ERRORS = (OSError, ArithmeticError, ImportError, BrokenExecutor)
 
 
 def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:
@@ -539,7 +541,7 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     # the machine, not the input (a full disk, a vanished folder, an optional package that is
     # missing), or a numerical failure of the run (FilterDivergence)
-    except (OSError, ArithmeticError, ImportError) as exc:  # ImportError: an optional package
+    except _MACHINE_ERRORS as exc:  # ImportError: an optional package; BrokenExecutor: a worker
         print(f"uavobs: error: {_message(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -887,16 +887,43 @@ def _run_sweep_locked(
             _, result = _run_caught(c, out_dir, crossing=False)
             finished(c, result if isinstance(result, Exception) else None)
     else:
+        from concurrent.futures import BrokenExecutor
+
         from joblib import Parallel, delayed
 
-        par = Parallel(n_jobs=jobs, return_as="generator_unordered", backend="loky")
-        # unordered: each result comes with its cell. With errors="raise" the worker raises,
-        # and joblib cancels the cells not yet started (a generator closed by an error
-        # raised here instead would warn about the cancelled cells)
         me = os.getpid()
-        tasks = (delayed(_run_caught)(c, out_dir, catch=keep_going, parent=me) for c in todo)
-        for c, result in par(tasks):
-            finished(c, result if isinstance(result, Exception) else None)
+        reported: set[str] = set()
+
+        def run_local(batch: list[Cell], n_jobs: int) -> None:
+            par = Parallel(n_jobs=n_jobs, return_as="generator_unordered", backend="loky")
+            # unordered: each result comes with its cell. With errors="raise" the worker
+            # raises, and joblib cancels the cells not yet started (a generator closed by an
+            # error raised here instead would warn about the cancelled cells)
+            tasks = (delayed(_run_caught)(c, out_dir, catch=keep_going, parent=me) for c in batch)
+            for c, result in par(tasks):
+                reported.add(c.key)
+                finished(c, result if isinstance(result, Exception) else None)
+
+        try:
+            run_local(todo, jobs)
+        except BrokenExecutor:  # loky's TerminatedWorkerError: a worker process died
+            if not keep_going:
+                raise
+            # a crash or an out-of-memory kill took the pool and the cells it held: the
+            # cells not yet reported run one at a time, each alone in a worker, so that a
+            # death is the error of the cell that caused it, and the others are saved
+            for c in todo:
+                if c.key in reported:
+                    continue
+                if _done(out_dir, c):  # saved before the pool went down
+                    reported.add(c.key)
+                    finished(c)
+                    continue
+                try:
+                    run_local([c], 2)  # 2: a worker process (one job runs in this one)
+                except BrokenExecutor as exc:
+                    reported.add(c.key)
+                    finished(c, _in_cell(c, exc, crossing=False))
     return failed
 
 
