@@ -258,3 +258,20 @@ def test_error_line_carries_the_notes_on_one_line():
     exc.add_note("in cell paper__g__seed0")
     assert cli._message(exc) == "boom second line (in cell paper__g__seed0)"
     assert cli._message(ValueError("plain")) == "plain"
+
+
+def test_out_of_memory_is_the_machine_in_one_line(monkeypatch, capsys):
+    # found by review: an out-of-memory kill of a worker was one line and exit 1, but the
+    # same shortage as a MemoryError (a ulimit, no overcommit, --jobs 1) was a traceback
+    def short(a):
+        raise MemoryError()
+
+    monkeypatch.setattr(cli, "_cmd_map", short)
+    assert main(["map"]) == 1
+    err = capsys.readouterr().err
+    assert err == "uavobs: error: out of memory\n"
+    one = MemoryError("Unable to allocate 16.0 GiB for an array")
+    one.add_note("in cell paper__g__seed0")
+    group = ExceptionGroup("1 of 2 cells failed (the others are saved)", [one])
+    line, code = cli._group_line(group)
+    assert code == 1 and "16.0 GiB" in line and "(in cell paper__g__seed0)" in line

@@ -1007,3 +1007,97 @@ def test_a_dying_worker_still_stops_a_raise_sweep_and_the_cli_says_so_in_one_lin
     group = ExceptionGroup("1 of 4 cells failed (the others are saved)", [BrokenExecutor("x")])
     line, code = cli._group_line(group)
     assert code == 1 and line.startswith("1 of 4 cells failed (the others are saved): x")
+
+
+class SlowSavePlanner:
+    """A planner whose first save, in a worker, hangs in fsync (a slow disk), so that it is
+    in the middle of its save when a neighbour's worker dies and loky kills the pool."""
+
+    def __init__(self, parent: int, marker: str) -> None:
+        self.parent, self.marker = parent, marker
+
+    def plan(self, state):
+        from uavobs.planners import GridPlanner
+
+        if state.k == 0 and os.getpid() != self.parent and not os.path.exists(self.marker):
+            open(self.marker, "w").close()
+            real, saving = os.fsync, self.marker + ".saving"
+
+            def hanging(fd):
+                open(saving, "w").close()
+                time.sleep(60)
+                return real(fd)
+
+            os.fsync = hanging  # this worker's only: loky kills it
+        return GridPlanner("separation", n=5).plan(state)
+
+    def describe(self):
+        return {"planner": "slow save"}
+
+
+class DyingWhenPlanner(DyingPlanner):
+    """`DyingPlanner` that dies once ``file`` exists (its neighbour is saving)."""
+
+    def __init__(self, parent: int, file: str) -> None:
+        super().__init__(parent)
+        self.file = file
+
+    def plan(self, state):
+        if state.k == 1 and os.getpid() != self.parent:
+            deadline = time.time() + 60
+            while not os.path.exists(self.file) and time.time() < deadline:
+                time.sleep(0.02)
+        return super().plan(state)
+
+
+def test_a_dying_worker_leaves_no_temporary_of_a_neighbour_killed_while_saving(tmp_path):
+    # found by review: loky SIGKILLs the whole pool; a neighbour cut short in its save
+    # left hidden temporaries, and as the recovery then saved that cell, no later sweep
+    # (which removes those of the cells it recomputes) ever removed them
+    marker = str(tmp_path / "marker")
+    paper = {"paper": Scenario.paper()}
+    spec = {"kind": "test_experiments:SlowSavePlanner", "parent": os.getpid(), "marker": marker}
+    innocent = cells_for(paper, {"slow_save": spec}, [0], steps=2)
+    spec = {"kind": "test_experiments:DyingWhenPlanner", "parent": os.getpid()}
+    dying = cells_for(paper, {"dying": {**spec, "file": marker + ".saving"}}, [5], steps=3)
+    out = tmp_path / "out"
+    with pytest.raises(ExceptionGroup, match=r"^1 of 2 cells failed"):
+        run_sweep([*innocent, *dying], out, jobs=2, errors="continue")
+    assert os.path.exists(marker + ".saving")  # the neighbour was saving at the death
+    assert load_results(innocent, out)  # and saved by the recovery
+    assert sorted(p.name for p in out.glob(".*.tmp")) == []
+
+
+class NappingPlanner:
+    """A planner that sleeps at step 1 in a worker and logs when ("start end")."""
+
+    def __init__(self, parent: int, log: str) -> None:
+        self.parent, self.log = parent, log
+
+    def plan(self, state):
+        from uavobs.planners import GridPlanner
+
+        if state.k == 1 and os.getpid() != self.parent:
+            t0 = time.time()
+            time.sleep(0.5)
+            with open(self.log, "a") as fh:
+                fh.write(f"{t0} {time.time()}\n")
+        return GridPlanner("separation", n=5).plan(state)
+
+    def describe(self):
+        return {"planner": "napping"}
+
+
+def test_after_a_dying_worker_the_cells_never_sent_still_run_in_parallel(tmp_path):
+    # found by review: after one death the rest of the sweep ran one cell at a time (a
+    # 40-cell reproduce with --jobs 8 that lost a worker early took 8 times as long)
+    log = str(tmp_path / "log")
+    paper = {"paper": Scenario.paper()}
+    spec = {"kind": "test_experiments:NappingPlanner", "parent": os.getpid(), "log": log}
+    napping = cells_for(paper, {"napping": spec}, list(range(10)), steps=2)
+    _, bad = _dying_cells()
+    with pytest.raises(ExceptionGroup, match=r"^1 of 11 cells failed"):
+        run_sweep([bad[0], *napping], tmp_path / "out", jobs=2, errors="continue")
+    assert len(load_results(napping, tmp_path / "out")) == 10
+    spans = sorted(tuple(map(float, line.split())) for line in open(log))
+    assert any(b[0] < a[1] for a, b in zip(spans, spans[1:], strict=False)), spans  # two at once

@@ -457,3 +457,28 @@ def test_the_folder_is_synced_after_the_renames(tmp_path, monkeypatch):
     monkeypatch.setattr(os, "fsync", recording)
     _io.atomic_write_files({tmp_path / "a": "1", tmp_path / "b": "2"})
     assert synced == [False, False, True]  # both files, then their folder once
+
+
+def test_stale_removal_keeps_names_and_links_mkstemp_never_makes(tmp_path):
+    # found by review: ".report.md.old-copy.tmp" (a "-", upper case: not tempfile's
+    # characters) and a link under a temporary's name were removed as a killed write's
+    import time
+
+    from uavobs import _io
+
+    outside = tmp_path / "important.txt"
+    outside.write_text("user data")
+    past = time.time() - _io.STALE_TEMPORARY_S - 60
+    kept = [tmp_path / ".report.md.old-copy.tmp", tmp_path / ".report.md.OLDCOPY1.tmp"]
+    for p in kept:
+        p.write_text("user data")
+        os.utime(p, (past, past))
+    link = tmp_path / ".report.md.linkxxxx.tmp"
+    link.symlink_to(outside)
+    os.utime(link, (past, past), follow_symlinks=False)
+    ours = tmp_path / ".report.md.k3_x9abq.tmp"
+    ours.write_text("partial")
+    os.utime(ours, (past, past))
+    _io.atomic_write_files({tmp_path / "report.md": "new"}, remove_stale=True)
+    assert all(p.exists() for p in kept) and link.is_symlink()
+    assert not ours.exists()

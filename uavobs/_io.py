@@ -48,8 +48,9 @@ def atomic_write_files(files: dict[str, bytes | str], remove_stale: bool = False
     SIGINT (Ctrl-C) and SIGTERM (``kill``, ``timeout``, a cluster's pre-emption) held back,
     so a kill or an error while writing leaves the old files (if any) as they were; the
     folders are then synced (POSIX), so that the renames outlive a power loss. What this
-    cannot rule out: a SIGKILL or a power loss in the microseconds between two renames, or
-    a rename failing part-way, leaves some members new and the others old (each whole).
+    cannot rule out: a SIGKILL in the microseconds between two renames, a power loss before
+    the folder sync returns (where the file system refuses it, before it flushes), or a
+    rename failing part-way, leaves some members new and the others old (each whole).
     A target that is a folder is refused before anything is written. With ``remove_stale``
     (the CLI's and the report's outputs; a sweep removes its cells' own when it starts,
     rather than scanning its folder at every save), temporaries of these targets that a
@@ -107,6 +108,10 @@ STALE_TEMPORARY_S = 3600.0
 for one a killed write left behind (a live write renames its temporaries within seconds)."""
 
 
+_TEMPFILE_CHARACTERS = frozenset("abcdefghijklmnopqrstuvwxyz0123456789_")
+"""The characters of tempfile's random names (``tempfile._RandomNameSequence``)."""
+
+
 def _remove_stale_temporaries(path: str) -> None:
     """Remove ".<name>.<random>.tmp" files beside ``path`` (of its name) older than
     `STALE_TEMPORARY_S`: what a SIGKILL during an earlier write of it left."""
@@ -121,10 +126,16 @@ def _remove_stale_temporaries(path: str) -> None:
         return
     for entry in entries:
         n = entry.name
-        # ".<name>." + 8 random characters (tempfile's) + ".tmp"
-        if n.startswith(prefix) and n.endswith(".tmp") and len(n) == len(prefix) + 12:
+        # ".<name>." + 8 random characters (tempfile's) + ".tmp"; mkstemp makes regular
+        # files only, never a link, so a link or another name is someone else's
+        if (
+            n.startswith(prefix)
+            and n.endswith(".tmp")
+            and len(n) == len(prefix) + 12
+            and set(n[len(prefix) : -4]) <= _TEMPFILE_CHARACTERS
+        ):
             try:
-                if entry.is_file(follow_symlinks=False) or entry.is_symlink():
+                if entry.is_file(follow_symlinks=False):
                     if entry.stat(follow_symlinks=False).st_mtime < cutoff:
                         os.unlink(entry.path)
             except OSError:

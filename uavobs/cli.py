@@ -476,13 +476,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _message(exc: BaseException) -> str:
     """The error's text on one line, with its notes (e.g. the sweep cell it happened in)."""
-    text = " ".join([str(exc), *(f"({n})" for n in getattr(exc, "__notes__", ()))])
+    said = str(exc) or ("out of memory" if isinstance(exc, MemoryError) else type(exc).__name__)
+    text = " ".join([said, *(f"({n})" for n in getattr(exc, "__notes__", ()))])
     return " ".join(text.split())
 
 
 _INPUT_ERRORS = (UsageError, ValueError)
-# BrokenExecutor: a local worker process died (a crash, an out-of-memory kill)
-_MACHINE_ERRORS = (OSError, ArithmeticError, ImportError, BrokenExecutor)
+# BrokenExecutor: a local worker process died (a crash, an out-of-memory kill); MemoryError:
+# the same shortage where the allocation fails instead (a ulimit, no overcommit, jobs=1)
+_MACHINE_ERRORS = (OSError, ArithmeticError, ImportError, BrokenExecutor, MemoryError)
 
 
 def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:

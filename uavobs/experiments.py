@@ -641,8 +641,11 @@ def run_sweep(
     ``ExceptionGroup`` ("k of n cells failed ..."), in the order of ``cells`` (their
     tracebacks keep their lines, not their frames' variables); a sweep started again
     recomputes only the failed cells. ``progress(done, total)`` counts a failed cell as
-    done. A local worker process that dies (a crash, an out-of-memory kill) still ends the
-    sweep, as the pool it belonged to is broken.
+    done. A local worker process that dies (a crash, an out-of-memory kill) breaks loky's
+    pool: with ``errors="raise"`` that ends the sweep (loky's TerminatedWorkerError, a
+    `concurrent.futures.BrokenExecutor`); with ``"continue"`` the cells not yet done run
+    again (those the pool held one at a time, so that a death is the error of the cell
+    that caused it; the others in a new pool).
 
     A ``scheduler`` that has no worker within ``worker_timeout`` seconds (a positive number,
     or inf to wait for ever) is a TimeoutError (an OSError) before any cell is sent.
@@ -894,25 +897,38 @@ def _run_sweep_locked(
         me = os.getpid()
         reported: set[str] = set()
 
-        def run_local(batch: list[Cell], n_jobs: int) -> None:
+        def run_local(batch: list[Cell], n_jobs: int, sent: list[Cell] | None = None) -> None:
             par = Parallel(n_jobs=n_jobs, return_as="generator_unordered", backend="loky")
+
             # unordered: each result comes with its cell. With errors="raise" the worker
             # raises, and joblib cancels the cells not yet started (a generator closed by an
             # error raised here instead would warn about the cancelled cells)
-            tasks = (delayed(_run_caught)(c, out_dir, catch=keep_going, parent=me) for c in batch)
-            for c, result in par(tasks):
+            def tasks() -> Iterator[Any]:
+                for c in batch:  # joblib takes them in order, a few ahead of the workers
+                    if sent is not None:
+                        sent.append(c)
+                    yield delayed(_run_caught)(c, out_dir, catch=keep_going, parent=me)
+
+            for c, result in par(tasks()):
                 reported.add(c.key)
                 finished(c, result if isinstance(result, Exception) else None)
 
-        try:
-            run_local(todo, jobs)
-        except BrokenExecutor:  # loky's TerminatedWorkerError: a worker process died
-            if not keep_going:
-                raise
-            # a crash or an out-of-memory kill took the pool and the cells it held: the
-            # cells not yet reported run one at a time, each alone in a worker, so that a
-            # death is the error of the cell that caused it, and the others are saved
-            for c in todo:
+        pending, broke = todo, False
+        while pending:
+            sent: list[Cell] = []
+            try:
+                run_local(pending, jobs, sent)
+                break
+            except BrokenExecutor:  # loky's TerminatedWorkerError: a worker process died
+                taken = list(sent)
+                if not keep_going or not taken:  # not taken: the pool broke by itself
+                    raise
+                broke = True
+            # a crash or an out-of-memory kill took the pool and the cells it had been
+            # sent: those not yet reported run one at a time, each alone in a worker, so
+            # that a death is the error of the cell that caused it; the cells never sent
+            # go on in a new pool of ``jobs`` workers
+            for c in taken:
                 if c.key in reported:
                     continue
                 if _done(out_dir, c):  # saved before the pool went down
@@ -924,6 +940,12 @@ def _run_sweep_locked(
                 except BrokenExecutor as exc:
                     reported.add(c.key)
                     finished(c, _in_cell(c, exc, crossing=False))
+            pending = pending[len(taken) :]
+        if broke:
+            # loky SIGKILLs the pool's other workers too: a save cut short left its hidden
+            # temporaries, of a cell that is done now, which no later sweep removes (it
+            # removes those of the cells it recomputes); none of ours is being written now
+            _remove_stale_temporaries(out_dir, todo)
     return failed
 
 
