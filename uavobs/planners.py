@@ -268,11 +268,11 @@ _UNCONSTRAINED_ONLY = frozenset(
 )
 
 
-def _unconstrained_only(algorithm) -> str | None:
-    """The pymoo class in ``algorithm``'s MRO that handles no constraints, or None."""
+def _listed_class(algorithm, names: frozenset[str]) -> str | None:
+    """The name of the class in ``algorithm``'s MRO whose qualified name is in ``names``
+    (`_UNCONSTRAINED_ONLY`, `_UNSEEDED`), or None."""
     for klass in type(algorithm).__mro__:
-        name = f"{klass.__module__}.{klass.__qualname__}"
-        if name in _UNCONSTRAINED_ONLY:
+        if f"{klass.__module__}.{klass.__qualname__}" in names:
             return klass.__qualname__
     return None
 
@@ -332,7 +332,7 @@ class ParetoPlanner:
                 )
             if engine == "arrays":
                 raise ValueError("engine: 'arrays' runs only the registry's 'ncmowoa'")
-            blind = _unconstrained_only(algorithm)
+            blind = _listed_class(algorithm, _UNCONSTRAINED_ONLY)
             if blind is not None:
                 raise ValueError(
                     f"algorithm: pymoo's {blind} does not handle constraints, and every step "
@@ -350,18 +350,17 @@ class ParetoPlanner:
                     f"n_iter: the {type(algorithm).__name__} instance has its own termination; "
                     "leave n_iter out (or build the instance without one)"
                 )
-            for klass in type(algorithm).__mro__:
-                if f"{klass.__module__}.{klass.__qualname__}" in _UNSEEDED:
-                    import warnings
+            unseeded = _listed_class(algorithm, _UNSEEDED)
+            if unseeded is not None:
+                import warnings
 
-                    warnings.warn(
-                        f"algorithm: pymoo's {klass.__qualname__} is not reproducible from its "
-                        "seed (its archive truncation draws from an unseeded generator), so "
-                        "neither is a run or a sweep cell planned with it",
-                        UserWarning,
-                        stacklevel=2,
-                    )
-                    break
+                warnings.warn(
+                    f"algorithm: pymoo's {unseeded} is not reproducible from its seed (its "
+                    "archive truncation draws from an unseeded generator), so neither is a "
+                    "run or a sweep cell planned with it",
+                    UserWarning,
+                    stacklevel=2,
+                )
             self._template = algorithm
         elif not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
             raise ValueError(
