@@ -172,3 +172,10 @@ def test_step_seeds_are_the_spawned_children_made_alone():
             step_seed(samples, k).generate_state(8), spawned[k].generate_state(8)
         )
     assert samples.n_children_spawned == 0
+
+
+def test_a_missing_array_names_the_runs_arrays(scenario):
+    run = simulate(scenario, GridPlanner(n=3), seed=0, steps=1)
+    with pytest.raises(AttributeError, match=r"no array or attribute 'objectives'; arrays: time, "):
+        _ = run.objectives
+    assert not hasattr(run, "objectives")

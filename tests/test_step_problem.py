@@ -235,3 +235,21 @@ def test_a_generator_seed_is_drawn_from_when_the_problem_is_built(scenario):
         _problem(scenario, "separation", seed=np.random.SeedSequence(5)).j_hat(X),
         _problem(scenario, "separation", seed=np.random.SeedSequence(5)).j_hat(X),
     )
+
+
+@pytest.mark.parametrize("objective", ["mmd", "separation", "fisher"])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"j_cap": 0}, "j_cap: must be a finite number > 0"),
+        ({"j_cap": -1.0}, "j_cap: must be a finite number > 0"),
+        ({"mmd_method": "fast"}, "mmd_method: must be 'series' or 'direct'"),
+    ],
+)
+def test_j_hat_settings_are_checked_when_built_under_their_own_names(
+    scenario, objective, kw, match
+):
+    # MOO2/MOO3 built the J-hat evaluator only at the first j_hat() call, and its errors
+    # said "cap" and "method"
+    with pytest.raises(ValueError, match=match):
+        _problem(scenario, objective, **kw)

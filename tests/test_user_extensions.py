@@ -188,6 +188,76 @@ def test_grid_planner_rejects_a_decision_without_do():
         GridPlanner(decision=lambda F: 0)
 
 
+class _Answer:
+    """A decision rule whose do(F) returns ``answer(F)``."""
+
+    def __init__(self, answer):
+        self.answer = answer
+
+    def do(self, F):
+        return self.answer(F)
+
+
+@pytest.mark.parametrize(
+    "answer, match",
+    [
+        (lambda F: None, r"picked nothing \(None\) on a front of 6 points"),
+        (lambda F: np.array([], dtype=int), "picked nothing"),
+        (lambda F: -1, r"must return an integer index in \[0, 5\]"),
+        (lambda F: len(F), r"must return an integer index in \[0, 5\]"),
+        (lambda F: 1.7, "must return an integer index"),
+        (lambda F: np.arange(len(F)) == len(F) - 1, "must return an integer index"),
+    ],
+)
+def test_a_decision_rule_must_pick_one_point_of_the_front(paper, answer, match):
+    # a negative index, a float and a boolean mask had picked a point silently (a mask of
+    # the last point picked the first), None and len(F) failed with no word of the rule
+    planner = GridPlanner(n=11, decision=_Answer(answer))
+    with pytest.raises(ValueError, match=r"decision: _Answer\.do\(F\) " + match):
+        simulate(paper, planner, seed=0, steps=1)
+
+
+def test_a_decision_rule_may_answer_with_an_integer_array(paper):
+    last = simulate(
+        paper, GridPlanner(n=11, decision=_Answer(lambda F: len(F) - 1)), seed=0, steps=1
+    )
+    arr = simulate(
+        paper,
+        GridPlanner(n=11, decision=_Answer(lambda F: np.array([len(F) - 1, 0]))),
+        seed=0,
+        steps=1,
+    )
+    np.testing.assert_array_equal(last.controls, arr.controls)
+
+
+@pytest.mark.parametrize(
+    "description, match",
+    [
+        ("a planner", r"describe\(\) must return a dict with string keys"),
+        ({"planner": "p", 1: "x"}, r"describe\(\) must return a dict with string keys"),
+        ({"planner": "p", "s": {1, 2}}, r"describe\(\) is not JSON-able"),
+    ],
+)
+def test_a_planner_description_must_be_a_savable_record(paper, tmp_path, description, match):
+    # a str had been recorded, saved, and then refused by Run.load (a sweep recomputed the
+    # cell on every run and load_results said to run the sweep); the others failed in save
+    class Described(FixedPlanner):
+        def describe(self):
+            return description
+
+    with pytest.raises(TypeError, match="planner Described: " + match):
+        simulate(paper, Described([20.0, 0.0]), seed=0, steps=1)
+
+
+def test_pareto_planner_reads_a_registry_name_as_get_algorithm_does(paper):
+    # get_algorithm and the CLI took "NSGA2", the planner (and so a sweep spec) refused it
+    planner = ParetoPlanner("NCMOWOA", pop_size=8, n_iter=2)
+    assert planner.algorithm == "ncmowoa" and planner.describe()["algorithm"] == "ncmowoa"
+    a = simulate(paper, planner, seed=0, steps=2)
+    b = simulate(paper, ParetoPlanner("ncmowoa", pop_size=8, n_iter=2), seed=0, steps=2)
+    np.testing.assert_array_equal(a.controls, b.controls)
+
+
 def test_the_record_keeps_the_decision_rules_settings(paper):
     from pymoo.mcdm.pseudo_weights import PseudoWeights
 

@@ -149,10 +149,27 @@ def decision_record(decision: DecisionMaking) -> dict[str, Any]:
 
 
 def _pick(decision, F: np.ndarray) -> int:
+    """The index ``decision.do(F)`` picks: an integer in [0, len(F)), or an integer array
+    (pymoo's HighTradeoffPoints gives all its points) whose first entry is taken. None, an
+    empty or boolean answer, a non-integer or an index outside the front is a ValueError
+    naming the rule (a negative index or a mask read as 0/1 had picked a wrong point)."""
     if len(F) == 1:
         return 0
     idx = decision.do(F)
-    return int(np.asarray(idx).ravel()[0])
+    arr = np.asarray(idx) if idx is not None else np.empty(0)
+    name = type(decision).__name__
+    if arr.size == 0:
+        raise ValueError(
+            f"decision: {name}.do(F) picked nothing ({idx!r}) on a front of {len(F)} points; "
+            "it must return the index of one point"
+        )
+    first = arr.ravel()[0]
+    if arr.dtype.kind not in "iu" or not 0 <= first < len(F):
+        raise ValueError(
+            f"decision: {name}.do(F) must return an integer index in [0, {len(F) - 1}] "
+            f"(or an integer array, of which the first is taken), got {idx!r}"
+        )
+    return int(first)
 
 
 def feasible_front(
@@ -297,7 +314,9 @@ class ParetoPlanner:
     separation, fisher) or a model name (moo1, moo2, moo3). Population and iterations come
     from the scenario (N, Tp) unless given, and so does NCMOWOA's spiral constant q
     (``scenario.spiral_q``) unless ``algorithm_kwargs`` sets ``spiral_q`` (`options`).
-    ``decision`` defaults to TOPSIS-CRITIC.
+    ``decision`` defaults to TOPSIS-CRITIC; any pymoo ``DecisionMaking`` (an object whose
+    ``do(F)`` returns the index of the pick in the feasible first front F, see `_pick`)
+    replaces it. A registry name is read case-insensitively, as by ``get_algorithm``.
 
     ``engine`` ("auto", "pymoo" or "arrays", see `ENGINES`): how NCMOWOA is run. The array
     engine gives the same Plan as the pymoo ``Algorithm`` for the same seed (same draws,
@@ -362,11 +381,13 @@ class ParetoPlanner:
                     stacklevel=2,
                 )
             self._template = algorithm
-        elif not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
+        elif not isinstance(algorithm, str) or algorithm.lower() not in ALGORITHMS:
             raise ValueError(
                 f"algorithm: must be one of {', '.join(ALGORITHMS)} or a pymoo Algorithm, "
                 f"got {algorithm!r}"
             )
+        else:
+            algorithm = algorithm.lower()  # as get_algorithm and the CLI read a name
         check_int("pop_size", pop_size, 4, allow_none=True)
         if n_iter is not None:
             default_termination(n_iter)  # the registry's check of Tp

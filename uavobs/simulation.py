@@ -157,7 +157,17 @@ def _checked_plan(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.nda
 
 @dataclass(eq=False)  # == is identity: fields hold arrays (== raised)
 class Run:
-    """One closed-loop run: per-step arrays under plain names, plus its metadata."""
+    """One closed-loop run: per-step arrays under plain names, plus its metadata.
+
+    Each array is an attribute (``run.localization_error``) and an entry of ``run.arrays``;
+    `ARRAYS` gives every name with its description and unit (also in the saved .json).
+    State series (``time``, ``positions``, ``headings``, ``estimates``, ``covariances``,
+    ``localization_error``, ``bias_error``, ``nees``) have K + 1 rows, index 0 the start;
+    step series (``controls``, ``measurements``, ``innovations``, ``nis``, ``f1``, ``f2``,
+    ``j_hat``, ``front_size``, ``feasible``, ``n_evals``, ``step_time``,
+    ``solver_failures``, ``fallbacks``) have K. ``planner`` is the planner's
+    ``describe()``, ``meta`` the run options (and a sweep cell's names).
+    """
 
     scenario: Scenario
     seed: int
@@ -169,7 +179,9 @@ class Run:
         arrays = self.__dict__.get("arrays")
         if arrays is not None and name in arrays:
             return arrays[name]
-        raise AttributeError(name)
+        if arrays is None or name.startswith("__"):
+            raise AttributeError(name)  # pickle's and copy's probes, and a half-built Run
+        raise AttributeError(f"Run has no array or attribute {name!r}; arrays: {', '.join(arrays)}")
 
     @property
     def n_steps(self) -> int:
@@ -445,6 +457,26 @@ def json_value(obj: Any) -> Any:
     raise TypeError(f"Run.save: {type(obj).__name__} value {obj!r} cannot be written to JSON")
 
 
+def _description(planner: Planner) -> dict[str, Any]:
+    """``planner.describe()``, checked to be what ``Run.save`` writes and ``Run.load`` reads:
+    a dict with string keys and JSON values (a TypeError naming the planner; a string or an
+    int key had been saved and then refused by ``load``, or failed in ``save``)."""
+    d = planner.describe()
+    name = type(planner).__name__
+    if not isinstance(d, dict) or not all(isinstance(k, str) for k in d):
+        raise TypeError(
+            f"planner {name}: describe() must return a dict with string keys (the run "
+            f"record), got {d!r}"
+        )
+    try:
+        json.dumps(d, sort_keys=True, default=json_value)  # as Run.save writes it
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"planner {name}: describe() is not JSON-able for the run record: {exc}"
+        ) from None
+    return d
+
+
 def simulate(
     scenario: Scenario,
     planner: Planner,
@@ -478,6 +510,7 @@ def simulate(
     if isinstance(K, bool) or not (isinstance(K, int | np.integer) and 1 <= K <= 1_000_000):
         raise ValueError(f"steps: must be an integer in [1, 1000000], got {steps!r}")
     K = int(K)
+    _description(planner)  # a record that could not be saved or loaded fails before the run
     st = streams(int(seed))
     rng_proc = np.random.default_rng(st["process"])
     rng_meas = np.random.default_rng(st["measurement"])
@@ -573,7 +606,7 @@ def simulate(
     return Run(
         scenario=scenario,
         seed=int(seed),
-        planner=planner.describe(),
+        planner=_description(planner),
         arrays=arrays,
         meta={
             "uavobs_version": __version__,

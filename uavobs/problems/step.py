@@ -96,6 +96,14 @@ class StepProblem(Problem):
     ``bias_estimate`` (or a third component of ``target_estimate``) is kept on the problem
     for the record, but no objective depends on it: the bearing's Jacobian has a constant
     bias column (1), and a common bias shifts both bearing distributions of the MMD alike.
+
+    Parameters (what `uavobs.planners.StepState.problem` fills in from the loop):
+    ``position`` p_k (2,) [m]; ``heading`` theta_{k-1} [rad], the heading before the
+    control; ``target_estimate`` x-hat_T (2,) [m] or (3,) with the bias [rad];
+    ``covariance`` the (3, 3) covariance the next bearing is fused with (MOO3 only;
+    `StepState.predicted_covariance`); ``mmd_method`` "series" or "direct" (the float64
+    reference) for the MMD kernel sums; ``j_cap`` (> 0) and ``separation_cap`` (> 0, may be
+    inf) the finite values that J-hat and 1/sigma² take where MMD_b or sigma is 0 (SPEC 4).
     """
 
     def __init__(
@@ -113,6 +121,7 @@ class StepProblem(Problem):
         j_cap: float = J_CAP,
         separation_cap: float = SEPARATION_CAP,
     ) -> None:
+        """The step problem at ``position``/``heading`` for ``target_estimate``; see the class."""
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
         objective = resolve_objective(objective)
@@ -182,6 +191,11 @@ class StepProblem(Problem):
             # generator in between (and a copy of the problem drew them for both)
             samples = CompoundEyeSamples.draw(seed, scenario.mmd_samples)
         self._samples = samples
+        # checked here under the problem's own names (the J-hat evaluator, built at first
+        # use for MOO2/MOO3, named them "method" and "cap", and only then)
+        if mmd_method not in ("series", "direct"):
+            raise ValueError(f"mmd_method: must be 'series' or 'direct', got {mmd_method!r}")
+        j_cap = check_real("j_cap", j_cap, 0.0, low_open=True)
         self._mmd_kwargs = {"method": mmd_method, "cap": j_cap}
         self._observability: MMDObservability | None = None
         if objective == "mmd":
