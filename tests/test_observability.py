@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -47,13 +47,27 @@ def test_mmd_against_double_loop(rng):
 vec = arrays(np.float64, 12, elements=st.floats(-5, 5))
 
 
+_SAME_MULTISET = (  # y is x reordered: MMD_b² is 0 up to rounding, 0.0 one way round and
+    # 2.2e-16 the other, so MMD_b is 0.0 and 1.49e-8 (found by hypothesis)
+    np.array([1, 1, 0, 0, 0, 0, 1, 1.5, 0, 0, 0, 0], dtype=float),
+    np.array([1.5, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0], dtype=float),
+    3.0,
+)
+
+
 @settings(max_examples=50, deadline=None)
 @given(vec, vec, st.floats(0.1, 5))
+@example(*_SAME_MULTISET)
 def test_mmd_properties(x, y, beta):
     assert mmd_biased(x, x, beta) == pytest.approx(0.0, abs=1e-6)
     a, b = mmd_biased(x, y, beta), mmd_biased(y, x, beta)
     assert a >= 0.0
-    assert a == pytest.approx(b, abs=1e-12)
+    # symmetric up to rounding: of MMD_b², whose terms are kernel means <= 1; MMD_b is its
+    # square root, which turns a rounding-level 1e-16 into 1e-8 near 0
+    assert mmd_biased_squared(x, y, beta) == pytest.approx(
+        mmd_biased_squared(y, x, beta), abs=1e-12
+    )
+    assert a == pytest.approx(b, rel=1e-9, abs=1e-7)
     # shift invariance of the kernel
     assert mmd_biased(x + 3.0, y + 3.0, beta) == pytest.approx(a, abs=1e-6)
 
