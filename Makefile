@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.uavobs-installed
 # the demo needs the package alone; the other targets also the test and dask extras
 DEMO_STAMP := $(VENV)/.uavobs-demo-installed
 
-.PHONY: demo test bench reproduce lint clean
+.PHONY: demo test bench reproduce lint typecheck clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,12 @@ reproduce: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+# the settings are pyproject.toml's [tool.mypy]; mypy is no test requirement, so it is
+# installed here on first use
+typecheck: $(STAMP)
+	$(BIN)/python -m pip install --quiet "mypy>=1.10"
+	$(BIN)/python -m mypy
 
 clean:
 	rm -rf out/ .pytest_cache

@@ -287,6 +287,15 @@ def test_local_optima_rate_checks_previous_controls(short_run):
         local_optima_rate(sts, "separation", n_grid=11, previous_controls=[["a", "b"], [1, 2]])
 
 
+def test_fisher_model_needs_the_problems_covariance():
+    # a problem built for another objective has no P: a ValueError naming it, not numpy's
+    # "0-dimensional array given" from slogdet(None) (found by mypy: covariance is Optional)
+    sc = Scenario()
+    problem = StepProblem(sc, (0.0, 0.0), 0.0, (300.0, 300.0), objective="separation")
+    with pytest.raises(ValueError, match="covariance"):
+        StepModel(sc, "fisher").params(problem)
+
+
 def test_warm_start_must_be_a_bool():
     with pytest.raises(TypeError, match="warm_start: must be True or False, got 'yes'"):
         GradientPlanner(warm_start="yes")

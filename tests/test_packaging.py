@@ -64,3 +64,10 @@ def test_version_has_one_source():
     import uavobs
 
     assert md.version("uavobs") == uavobs.__version__
+
+
+def test_package_ships_its_py_typed_marker():
+    # PEP 561: without the marker a user's type checker ignores the package's annotations
+    assert (ROOT / "uavobs" / "py.typed").is_file()
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
+    assert "py.typed" in tool["setuptools"]["package-data"]["uavobs"]

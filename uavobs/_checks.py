@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -24,6 +24,10 @@ def is_integer(value: Any) -> bool:
     return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
+@overload
+def check_int(name: str, value: Any, minimum: int, allow_none: Literal[False] = False) -> int: ...
+@overload
+def check_int(name: str, value: Any, minimum: int, allow_none: bool) -> int | None: ...
 def check_int(name: str, value: Any, minimum: int, allow_none: bool = False) -> int | None:
     """Return ``value`` as an int >= ``minimum`` (or None when allowed), else raise.
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 
@@ -26,7 +26,7 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename
     (`atomic_write_files` with one file)."""
-    atomic_write_files({path: data})
+    atomic_write_files({os.fspath(path): data})
 
 
 def check_not_folders(paths: Iterable[str | os.PathLike], name: str | None = None) -> None:
@@ -39,7 +39,7 @@ def check_not_folders(paths: Iterable[str | os.PathLike], name: str | None = Non
             raise ValueError(f"{lead}cannot write {path}: a folder has that name")
 
 
-def atomic_write_files(files: dict[str, bytes | str], remove_stale: bool = False) -> None:
+def atomic_write_files(files: Mapping[str, bytes | str], remove_stale: bool = False) -> None:
     """Write several files as one set: no file is ever half written under its name, and an
     error or a catchable signal leaves either the old set or the new one.
 

@@ -32,6 +32,8 @@ deviations and correlations and in TOPSIS's vector normalisation, and can move t
 
 from __future__ import annotations
 
+from typing import Literal, overload
+
 import numpy as np
 from numpy.typing import ArrayLike
 from pymoo.core.decision_making import DecisionMaking
@@ -247,7 +249,9 @@ class TopsisCritic(DecisionMaking):
         # pymoo's PreNormalization replaces the bounds by 0 and 1 once it has built the map;
         # the bounds given are what a record needs (TopsisCritic reads neither)
         self.zero_to_one = bool(zero_to_one)
-        self.ideal, self.nadir = ideal, nadir
+        # the read-only copies with zero_to_one, else None (given without it is refused)
+        self.ideal: np.ndarray | None = ideal if isinstance(ideal, np.ndarray) else None
+        self.nadir: np.ndarray | None = nadir if isinstance(nadir, np.ndarray) else None
         self.constant_column = constant_column
         self.constant_rtol = constant_rtol
         self.tie_atol = tie_atol
@@ -262,24 +266,37 @@ class TopsisCritic(DecisionMaking):
     def __repr__(self) -> str:
         return settings_repr(self)
 
+    @overload
+    def do(self, F: ArrayLike, *, return_details: Literal[False] = False) -> int: ...
+    @overload
+    def do(
+        self, F: ArrayLike, *, return_details: Literal[True]
+    ) -> tuple[int, np.ndarray, np.ndarray]: ...
+    @overload
+    def do(
+        self, F: ArrayLike, *, return_details: bool
+    ) -> int | tuple[int, np.ndarray, np.ndarray]: ...
     def do(
         self, F: ArrayLike, *, return_details: bool = False
     ) -> int | tuple[int, np.ndarray, np.ndarray]:
         """Validate ``F`` and return the chosen index (see the class docstring)."""
         return_details = check_bool("return_details", return_details)
-        F = _as_front(F)
+        front = _as_front(F)
         if self.zero_to_one:
-            if F.shape[1] != len(self.ideal):
-                raise ValueError(f"F has {F.shape[1]} objectives, ideal/nadir {len(self.ideal)}")
+            assert self.ideal is not None  # set whenever zero_to_one is (__init__)
+            if front.shape[1] != len(self.ideal):
+                raise ValueError(
+                    f"F has {front.shape[1]} objectives, ideal/nadir {len(self.ideal)}"
+                )
             # pymoo's pre-normalisation; a tiny nadir - ideal can overflow the map
             with np.errstate(over="ignore", invalid="ignore"):
-                F = self.normalization.forward(F)
-            if not np.all(np.isfinite(F)):
+                front = self.normalization.forward(front)
+            if not np.all(np.isfinite(front)):
                 raise ValueError(
                     "F: (F - ideal) / (nadir - ideal) overflows; ideal/nadir are too close "
                     "for this front"
                 )
-        return self._do(F, return_details=bool(return_details))
+        return self._do(front, return_details=bool(return_details))
 
     def _do(self, F: np.ndarray, return_details: bool = False, **kwargs):
         w = critic_weights(F, self.constant_column, self.constant_rtol)

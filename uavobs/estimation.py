@@ -7,6 +7,7 @@ unscented variant (`BiasUKF`) with the same interface.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -45,8 +46,9 @@ def measurement_jacobian(x: np.ndarray, position: np.ndarray) -> np.ndarray:
     return np.stack([-dy / rho2, dx / rho2, np.ones_like(rho2)], axis=-1)
 
 
-def nees(error: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """Normalised estimation error squared e^T P^-1 e; broadcasts over leading axes.
+def nees(error: np.ndarray, P: np.ndarray) -> np.ndarray | float:
+    """Normalised estimation error squared e^T P^-1 e; broadcasts over leading axes (a
+    float, numpy's float64, for one error vector and one P).
 
     A P that is singular in double precision (an exact zero pivot in the LU solve) while
     its Cholesky factorisation succeeds, as the filter's own check allows, gets
@@ -60,7 +62,7 @@ def nees(error: np.ndarray, P: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", e, sol)
 
 
-def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray:
+def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray | float:
     from scipy.linalg import solve_triangular
 
     shape = np.broadcast_shapes(e.shape[:-1], P.shape[:-2])
@@ -76,8 +78,9 @@ def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray:
     return out[0] if shape == () else out.reshape(shape)
 
 
-def nis(innovation: np.ndarray | float, S: np.ndarray | float) -> np.ndarray:
-    """Normalised innovation squared y² / S for the scalar bearing innovation."""
+def nis(innovation: np.ndarray | float, S: np.ndarray | float) -> np.ndarray | float:
+    """Normalised innovation squared y² / S for the scalar bearing innovation (a float,
+    numpy's float64, for scalar arguments)."""
     return np.asarray(innovation, dtype=float) ** 2 / np.asarray(S, dtype=float)
 
 
@@ -278,7 +281,8 @@ class BiasUKF(BiasEKF):
         w = np.full(2 * n + 1, 0.5 / (n + self.kappa))
         w[0] = self.kappa / (n + self.kappa)
         h0 = measurement_function(x, position)
-        dz = wrap(measurement_function(chi.T, position) - h0)
+        # (2n + 1,) sigma points: an array, never wrap's 0-d float
+        dz = cast(np.ndarray, wrap(measurement_function(chi.T, position) - h0))
         dz_mean = float(w @ dz)
         dz = dz - dz_mean
         Pzz = float(w @ (dz * dz) + self.R)

@@ -23,7 +23,7 @@ import threading
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from uavobs._checks import check_int, check_real
@@ -99,6 +99,7 @@ def _planner_class(kind: Any) -> type:
 
     if isinstance(kind, str) and kind in BUILT_IN_KINDS:
         return getattr(planners, BUILT_IN_KINDS[kind])  # GradientPlanner (CasADi) only if asked
+    cls: Any  # a class, or a module on the way to one ("module:Class")
     if inspect.isclass(kind):
         cls = kind
     elif isinstance(kind, str) and re.fullmatch(r"[\w.]+:[\w.]+", kind):
@@ -174,6 +175,8 @@ class Cell:
     planner: tuple[tuple[str, Any], ...]
     seed: int
     steps: int | None = None
+    if TYPE_CHECKING:  # set in __post_init__ / _built; no field at run time
+        _fingerprint: str = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         _check_key_length(self)
@@ -471,7 +474,7 @@ def run_cell(cell: Cell, out_dir: str) -> str:
     return cell_path(out_dir, cell)
 
 
-def _in_cell(cell: Cell, exc: BaseException, crossing: bool) -> BaseException:
+def _in_cell(cell: Cell, exc: Exception, crossing: bool) -> Exception:
     """``exc`` with the cell named in a note (kept through pickling, shown by the CLI). When
     it must cross to another process (``crossing``) and would not survive the trip, a
     RuntimeError of the same message naming its type and the cell instead."""
@@ -846,6 +849,7 @@ def _run_sweep_locked(
     if not todo:
         return failed
     if scheduler is not None:
+        assert dask is not None  # run_sweep gives _dask_client's pair with a scheduler
         Client, as_completed = dask
         try:
             client = Client(scheduler)

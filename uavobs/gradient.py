@@ -273,7 +273,7 @@ class StepModel:
             self.n_extra = 0
         self.n_param = self.N_BASE + self.n_extra
         self.ipopt_options = dict(ipopt_options or {})
-        self._solvers: dict[int, Any] = {}
+        self._solvers: dict[tuple[int, bool], Any] = {}  # by (n, with_f2)
         # one CasADi solver called from two threads at once corrupts the heap: its calls
         # (and the evaluations of the graph) take turns
         self._lock = threading.Lock()
@@ -400,6 +400,11 @@ class StepModel:
             return np.array(base)
         if self.objective == "fisher":
             P = problem.covariance
+            if P is None:  # a StepProblem built for another objective without one
+                raise ValueError(
+                    "problem: the fisher model needs the problem's covariance (a 3x3 P); "
+                    "build it with covariance=... (objective='fisher' checks it)"
+                )
             _, logdet = np.linalg.slogdet(P)
             return np.array([*base, P[0, 0], P[0, 1], P[0, 2], P[1, 1], P[1, 2], P[2, 2], logdet])
         obs = problem.observability
@@ -495,7 +500,7 @@ class StepModel:
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(**state)
+        self.__init__(**state)  # type: ignore[misc]  # rebuilds the CasADi objects
 
 
 @dataclass
@@ -689,7 +694,7 @@ class GradientPlanner:
     def model(self, scenario: Scenario) -> StepModel:
         """The CasADi model for ``scenario`` (built on first use, rebuilt if it changes)."""
         if self._model is None or self._model.scenario != scenario:
-            opts = {"max_iter": self.max_iter, "tol": self.tol}
+            opts: dict[str, Any] = {"max_iter": self.max_iter, "tol": self.tol}
             if self.objective == "mmd":
                 # the exact Hessian of the 15k-term kernel sum costs ~4x its gradient, and
                 # L-BFGS reaches the same optima in ~1.5x the iterations: 3x faster overall

@@ -16,8 +16,10 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uavobs._checks import check_array, check_generator, check_int, check_real
 from uavobs._plain import settings_repr
@@ -265,7 +267,8 @@ def bearing_samples(
     eta = q[..., None, :] + position_noise * np.asarray(process_std, dtype=float)
     t = np.asarray(target, dtype=float)
     ang = np.arctan2(t[1] - eta[..., 1], t[0] - eta[..., 0])
-    return expansion * wrap(ang - reference_bearing + bearing_noise * bearing_std)
+    # (..., m) with m >= 2: wrap gives an array, never its 0-d float
+    return expansion * cast(np.ndarray, wrap(ang - reference_bearing + bearing_noise * bearing_std))
 
 
 def _mod_two_pi(a: np.ndarray, in_range: bool) -> None:
@@ -355,10 +358,10 @@ class MMDObservability:
 
     def __init__(
         self,
-        origin: np.ndarray,
-        target: np.ndarray,
+        origin: ArrayLike,
+        target: ArrayLike,
         samples: CompoundEyeSamples,
-        process_std: np.ndarray,
+        process_std: ArrayLike,
         bearing_std: float,
         expansion: float = 8.0,
         beta: float = 1.0,
@@ -578,7 +581,8 @@ class MMDObservability:
 
     def j_hat(self, points: np.ndarray) -> np.ndarray:
         """J-hat = (kappa / MMD_b)² for candidate points (n, 2), capped at ``cap``."""
-        return j_hat(self.mmd_squared(points), self.kappa, self.cap)
+        # mmd_squared is (n,): j_hat gives an array, never its 0-d float
+        return cast(np.ndarray, j_hat(self.mmd_squared(points), self.kappa, self.cap))
 
 
 @dataclass(frozen=True, eq=False)  # == and hash by identity: fields hold arrays
@@ -651,8 +655,8 @@ def observability_map(
         xs=xs,
         ys=ys,
         J=J.reshape(gx.shape),
-        start=tuple(start),
-        target=tuple(target),
+        start=cast(tuple[float, float], tuple(start)),
+        target=cast(tuple[float, float], tuple(target)),
         process_std=float(process_std),
         bearing_std=float(bearing_std),
     )

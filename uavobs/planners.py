@@ -329,7 +329,7 @@ class ParetoPlanner:
 
     def __init__(
         self,
-        algorithm: str = "ncmowoa",
+        algorithm: str | Algorithm = "ncmowoa",
         objective: str = "mmd",
         decision: DecisionMaking | None = None,
         pop_size: int | None = None,
@@ -533,16 +533,15 @@ class ParetoPlanner:
         t1 = time.perf_counter()
         from uavobs.algorithms.ncmowoa import distinct_rows
 
-        if sol.opt_X is not None and sol.opt_feasible:
-            X, F, G = sol.opt_X, sol.opt_F, sol.opt_G
-        elif sol.opt_X is not None and len(sol.opt_X):
+        # opt_X, opt_F and opt_G are all None or all arrays (_solve)
+        oX, oF, oG = sol.opt_X, sol.opt_F, sol.opt_G
+        if oX is not None and oF is not None and oG is not None and sol.opt_feasible:
+            X, F, G = oX, oF, oG
+        elif oX is not None and oF is not None and oG is not None and len(oX):
             # an optimum with infeasible members (pymoo's MOPSO_CD ranks its archive by F
             # alone) still holds its feasible ones: rank them with the final population
             # instead of dropping the archive for the last population
-            X, F, G = (
-                np.concatenate(pair)
-                for pair in ((sol.opt_X, sol.X), (sol.opt_F, sol.F), (sol.opt_G, sol.G))
-            )
+            X, F, G = (np.concatenate(pair) for pair in ((oX, sol.X), (oF, sol.F), (oG, sol.G)))
         else:
             X, F, G = sol.X, sol.F, sol.G
         # each control once: copies (clipped particles, an archive holding the swarm's

@@ -7,7 +7,7 @@ before it draws (`uavobs.cli.main`), and `png_bytes` renders any figure to PNG.
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import matplotlib.pyplot as plt
@@ -74,6 +74,7 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.legend(loc="lower right", fontsize=7)
+    assert im is not None  # plt.subplots refuses n = 0 maps, so the loop ran
     fig.colorbar(
         im,
         ax=axes[0].tolist(),
@@ -163,7 +164,7 @@ def _band(ax, t, Y, label, color=None):
 
 
 def plot_comparison(
-    groups: dict[str, Sequence[Run]], title: str = "", with_estimates: bool = True
+    groups: Mapping[str, Sequence[Run]], title: str = "", with_estimates: bool = True
 ) -> Figure:
     """Figs. 13/14: localization error, bias error and J-hat per group of runs.
 
@@ -214,7 +215,7 @@ _ITAE_UNITS = {
 
 
 def plot_itae_bars(
-    table: dict[str, dict[str, Sequence[float]]],
+    table: Mapping[str, Mapping[str, Sequence[float]]],
     keys: Sequence[str] = ("itae_localization", "itae_bias_deg", "itae_observability"),
 ) -> Figure:
     """Fig. 15a: ITAE per algorithm (median with IQR error bars); ``table[label][key]`` lists."""

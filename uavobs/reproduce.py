@@ -152,17 +152,17 @@ def paired(a: ArrayLike, b: ArrayLike) -> dict[str, float]:
     shift a - b (`paired_shift`), ``n_lower`` / ``n_higher`` the pairs with a < b / a > b,
     ``n_zero`` the pairs with a == b (ranked by neither side: the test leaves them out).
     """
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    ok = ~(np.isnan(a) | np.isnan(b))
-    a, b = a[ok], b[ok]
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    ok = ~(np.isnan(x) | np.isnan(y))
+    x, y = x[ok], y[ok]
     return {
         "n": int(ok.sum()),
         "n_dropped": int((~ok).sum()),
-        "p": paired_test(a, b),
-        "shift": paired_shift(a, b),
-        "n_lower": int(np.sum(a < b)),
-        "n_higher": int(np.sum(a > b)),
-        "n_zero": int(np.sum(a == b)),
+        "p": paired_test(x, y),
+        "shift": paired_shift(x, y),
+        "n_lower": int(np.sum(x < y)),
+        "n_higher": int(np.sum(x > y)),
+        "n_zero": int(np.sum(x == y)),
     }
 
 
@@ -739,6 +739,7 @@ def reproduce(
         paper_best = PAPER_ALGOS[int(np.argmin(paper_vals))]
         med = {a: ours_t5[key][a]["median"] for a in PAPER_ALGOS}
         ours_best = min(med, key=lambda a: med[a] if np.isfinite(med[a]) else math.inf)
+        sample: dict[str, ArrayLike]
         if key.startswith(("gd_", "igd_")):
             sample = {a: 100 * step_means(a, key.replace("_x100", "")) for a in PAPER_ALGOS}
             unit, scale = f"{len(fq_steps)} step problems, x 1e2", 1.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["wrap", "bearing", "measure_bearing"]
 
@@ -23,7 +24,7 @@ def wrap(angle: np.ndarray | float) -> np.ndarray | float:
     return out
 
 
-def bearing(source: np.ndarray, target: np.ndarray) -> np.ndarray | float:
+def bearing(source: ArrayLike, target: ArrayLike) -> np.ndarray | float:
     """Bearing atan2(t2 - s2, t1 - s1) [rad] from ``source`` to ``target``; last axis = (x, y).
 
     Broadcasts over leading axes. A coincident pair gives atan2(0, 0) = 0, never NaN.
@@ -37,8 +38,8 @@ def bearing(source: np.ndarray, target: np.ndarray) -> np.ndarray | float:
 
 
 def measure_bearing(
-    position: np.ndarray,
-    target: np.ndarray,
+    position: ArrayLike,
+    target: ArrayLike,
     bias: float,
     noise_std: float,
     rng: np.random.Generator,

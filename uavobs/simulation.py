@@ -20,7 +20,7 @@ import time
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
@@ -35,9 +35,24 @@ from uavobs.sensing import measure_bearing, wrap
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["simulate", "Run", "RUN_FORMAT", "streams", "INITIAL_ESTIMATES"]
+__all__ = ["simulate", "Run", "RunSummary", "RUN_FORMAT", "streams", "INITIAL_ESTIMATES"]
 
 RUN_FORMAT = "uavobs.run/1"
+
+
+class RunSummary(TypedDict):
+    """What `Run.summary` returns (a plain dict at run time): final errors and ITAE values."""
+
+    final_localization_error_m: float
+    final_bias_error_rad: float
+    final_bias_error_deg: float
+    itae_localization: float
+    itae_bias_rad: float
+    itae_bias_deg: float
+    itae_observability: float | None  # None when a step's J-hat is not finite
+    mean_step_time_s: float
+    infeasible_steps: int
+
 
 FILTERS: dict[str, type[BiasEKF]] = {"ekf": BiasEKF, "ukf": BiasUKF}
 """Estimators ``simulate(filter=...)`` accepts: the paper's EKF and the unscented variant."""
@@ -207,7 +222,7 @@ class Run:
             algorithm_seed=int(algo_seeds[k]),
         )
 
-    def summary(self) -> dict[str, float | None]:
+    def summary(self) -> RunSummary:
         """Final errors and ITAE values (ITAE with t_k = k dt over the K + 1 states);
         ``itae_observability`` is None when a step's ``j_hat`` is not finite (a planner that
         does not compute J-hat reports NaN)."""
@@ -260,7 +275,8 @@ class Run:
         caller that writes them together with other files, `uavobs._io.atomic_write_files`)."""
         base = _run_base(path)
         buf = io.BytesIO()
-        np.savez_compressed(buf, **self.arrays)
+        # (numpy's stubs let a ** mapping fill allow_pickle; no array is named so)
+        np.savez_compressed(buf, **self.arrays)  # type: ignore[arg-type]
         data = buf.getvalue()
         doc = self._json()
         doc["npz_sha256"] = hashlib.sha256(data).hexdigest()
@@ -559,8 +575,11 @@ def simulate(
         times[k] = time.perf_counter() - t0
         u = _checked_plan(plan, scenario, k, planner)
         pos[k + 1], head[k + 1] = move(pos[k], head[k], u, scenario.dt, pstd, rng_proc)
-        z = measure_bearing(
-            pos[k + 1], scenario.target, scenario.bias, scenario.bearing_noise_std, rng_meas
+        # one position: a float (measure_bearing's array-or-float return, narrowed)
+        z = float(
+            measure_bearing(
+                pos[k + 1], scenario.target, scenario.bias, scenario.bearing_noise_std, rng_meas
+            )
         )
         try:
             y, S = ekf.step(z, pos[k + 1])

@@ -49,6 +49,8 @@ class RegistryNSGA3(NSGA3):
     get_algorithm("nsga3"), ...)`` runs on any problem. Nothing else differs from NSGA3.
     """
 
+    ref_dirs: np.ndarray  # set by NSGA3.__init__ (declared for type checkers: pymoo is untyped)
+
     def __init__(self, n_ref_dirs: int = 50, **kwargs: Any) -> None:
         self.n_ref_dirs = int(n_ref_dirs)
         super().__init__(ref_dirs=reference_directions(2, self.n_ref_dirs), **kwargs)

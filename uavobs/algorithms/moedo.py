@@ -71,10 +71,11 @@ generations: from the termination (``("n_gen", G)`` gives ``G - 1``, ``("n_eval"
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.duplicate import DuplicateElimination
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
@@ -186,7 +187,16 @@ def edo_step(
     return np.clip(V, xl, xu)
 
 
-def draw_edo_random(rng: np.random.Generator, n: int) -> dict[str, np.ndarray | float]:
+class EdoRandom(TypedDict):
+    """`draw_edo_random`'s draws (a plain dict at run time)."""
+
+    f: float
+    alpha: np.ndarray
+    phi: np.ndarray
+    partners: np.ndarray
+
+
+def draw_edo_random(rng: np.random.Generator, n: int) -> EdoRandom:
     """The random draws of one EDO generation for ``n`` slots, in a fixed order.
 
     ``f ~ U(-1, 1)`` (one per generation, as in the reference codes), ``alpha ~ U(0, 1)``,
@@ -295,9 +305,9 @@ class MOEDO(Algorithm):
         pop_size: int = 50,
         variant: Literal["paper", "matlab"] = "paper",
         n_iter: int | None = None,
-        sampling: Sampling | None = None,
+        sampling: Sampling | Population | np.ndarray | None = None,
         output: Output | None = None,
-        eliminate_duplicates: bool = False,
+        eliminate_duplicates: bool | DuplicateElimination = False,
         repair: Repair | None = None,
         **kwargs: Any,
     ) -> None:
@@ -396,7 +406,9 @@ class MOEDO(Algorithm):
 
     def _infill(self) -> Population:
         X = self.pop.get("X").astype(float)
+        assert self.memoryless is not None  # set from the first generation on
         if self.variant == "paper":
+            assert self.is_winner is not None  # the paper variant's, set with memoryless
             winners, is_winner = X, self.is_winner
         else:
             # the MATLAB code orders by the first objective column; feasibility first here
@@ -466,6 +478,7 @@ class MOEDO(Algorithm):
                 self.is_winner = np.concatenate([self.is_winner, np.ones(n_new, dtype=bool)])
         else:
             self.pop = infills
+            assert self.edo_archive is not None  # the MATLAB variant's, from generation 1
             n_own = len(self.edo_archive)
             merged = Population.merge(self.edo_archive, infills)
             idx = self._survivors(merged)

@@ -315,6 +315,8 @@ def mopso_mutation(
     ``range_scale=0.5``; ``benchmarks/mopso_audit.py`` measures it.)
     """
     X = np.array(X, dtype=float, copy=True)
+    n: int  # declared: numpy's stubs give Any, and the draws below would type as scalars
+    d: int
     n, d = X.shape
     p = mutation_probability(t, n_iter, mutation_rate)
     # draws are made whatever p is, so the stream does not depend on the schedule
@@ -433,7 +435,7 @@ class MOPSO(Algorithm):
         infeasible_repository: str = "min_cv",
         n_iter: int | None = None,
         bound_handling: str = "reverse",
-        sampling: Sampling | None = None,
+        sampling: Sampling | Population | np.ndarray | None = None,
         output: Any = None,
         repair: Repair | None = None,
         **kwargs: Any,
@@ -554,6 +556,7 @@ class MOPSO(Algorithm):
     def _infill(self) -> Population:
         rng = self.random_state
         X, V = self.pop.get("X"), np.array(self.pop.get("V"), dtype=float)
+        assert self.pbest is not None  # set by _initialize_advance
         P = self.pbest.get("X")
         if len(self.repository) > 0:
             L = self.repository.get("X")[select_leaders(self.repository_labels, len(X), rng)]
@@ -586,6 +589,7 @@ class MOPSO(Algorithm):
         self.pop = infills
         self._update_repository(infills)
         F_new, CV_new = infills.get("F", "CV")
+        assert self.pbest is not None  # set by _initialize_advance
         F_pb, CV_pb = self.pbest.get("F", "CV")
         replace = pbest_replace(F_new, CV_new, F_pb, CV_pb, self.random_state)
         pbest = self.pbest.copy()
@@ -608,10 +612,12 @@ class MOPSO(Algorithm):
             return
         repository, F = merged[keep], F[keep]
         feasible = bool(CV[keep[0]] <= 0.0)
-        recompute = self.grid_lower is None or feasible != self._repository_feasible
-        if not recompute:
-            idx, inside = hypercube_indices(F, self.grid_lower, self.grid_width, self.n_divisions)
+        lower, width = self.grid_lower, self.grid_width  # both None, or both set
+        if lower is not None and width is not None and feasible == self._repository_feasible:
+            idx, inside = hypercube_indices(F, lower, width, self.n_divisions)
             recompute = not bool(inside.all())
+        else:
+            recompute = True
         if recompute:
             self.grid_lower, self.grid_width = grid_bounds(F, self.n_divisions)
             idx, _ = hypercube_indices(F, self.grid_lower, self.grid_width, self.n_divisions)

@@ -28,6 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.callback import Callback
+from pymoo.core.duplicate import DuplicateElimination
 from pymoo.core.individual import Individual
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
@@ -340,11 +341,13 @@ def ncess(
         ranked: list[bool] = []  # ranks are recorded for the distinct rows only
 
         def survive(idx: np.ndarray, k: int) -> np.ndarray:
-            sub = None if fronts is None or ranked else []
+            sub: list[tuple[np.ndarray, np.ndarray]] | None = (
+                None if fronts is None or ranked else []
+            )
             chosen = ncess(
                 F[idx], cv[idx], feasible[idx], k, random_state, nds, crowding, constrained, sub
             )
-            if sub is not None:
+            if sub is not None and fronts is not None:  # sub is a list only with fronts
                 fronts.extend((idx[front], cd) for front, cd in sub)
             ranked.append(True)
             return chosen
@@ -356,13 +359,13 @@ def ncess(
     infeas_idx = (~feasible).nonzero()[0]
     infeas_idx = infeas_idx[cv[infeas_idx].argsort()]
     if len(feas_idx) > 0:
-        sub = None if fronts is None else []
+        sub: list[tuple[np.ndarray, np.ndarray]] | None = None if fronts is None else []
         kept = feas_idx[
             rank_and_crowding(
                 F[feas_idx], min(len(feas_idx), n_survive), random_state, nds, crowding, sub
             )
         ]
-        if fronts is not None:
+        if fronts is not None and sub is not None:  # sub is a list only with fronts
             fronts.extend((feas_idx[front], cd) for front, cd in sub)
     else:
         kept = np.empty(0, dtype=int)
@@ -512,8 +515,8 @@ class NCMOWOA(Algorithm):
         leader_feasibility_first: bool = True,
         infeasible_leader: str = "front",
         crowding_func: str = "cd",
-        eliminate_duplicates: bool = False,
-        sampling: Sampling = FloatRandomSampling(),  # noqa: B008 (pymoo's signature)
+        eliminate_duplicates: bool | DuplicateElimination = False,
+        sampling: Sampling | Population | np.ndarray = FloatRandomSampling(),  # noqa: B008
         output: Output = MultiObjectiveOutput(),  # noqa: B008 (deep-copied by setup)
         repair: Repair | None = None,
         **kwargs: Any,
@@ -722,6 +725,7 @@ class NCMOWOA(Algorithm):
         # the first front of the feasible members (rank 0), each distinct solution once,
         # else the least infeasible one
         X, F, _, _, opt, _ = self._archive(check=False)
+        assert self.pop is not None  # pymoo's Population | None, set from initialisation on
         self.opt = self.pop[optimum_rows(opt, X, F)]
 
     @property
@@ -787,6 +791,7 @@ class NCMOWOA(Algorithm):
             or (check and not _same_values(self.pop, cache[7]))
         ):
             self._rank(self.pop, *population_arrays(self.pop))
+        assert self._cache is not None  # set by _rank
         return self._cache[1:7]
 
     def _rank(
@@ -875,7 +880,7 @@ def ncmowoa_arrays(
     leader_feasibility_first: bool = True,
     infeasible_leader: str = "front",
     crowding_func: str = "cd",
-    eliminate_duplicates: bool = False,
+    eliminate_duplicates: bool | DuplicateElimination = False,
     sampling: Any = None,
     evaluate: Any = None,
 ) -> NCMOWOAArrays:

@@ -196,7 +196,7 @@ class StepProblem(Problem):
         if mmd_method not in ("series", "direct"):
             raise ValueError(f"mmd_method: must be 'series' or 'direct', got {mmd_method!r}")
         j_cap = check_real("j_cap", j_cap, 0.0, low_open=True)
-        self._mmd_kwargs = {"method": mmd_method, "cap": j_cap}
+        self._mmd_kwargs: dict[str, Any] = {"method": mmd_method, "cap": j_cap}
         self._observability: MMDObservability | None = None
         if objective == "mmd":
             _ = self.observability  # built now: the MOO1 objective needs it at once
@@ -257,6 +257,7 @@ class StepProblem(Problem):
         elif self.objective == "separation":
             f2 = separation_objective(alpha_next, self.bearing_now, self.separation_cap)
         else:
+            assert self.covariance is not None  # objective "fisher" requires it (__init__)
             f2 = fisher_objective(
                 p_next, self.target_estimate, self.bias_estimate, self.covariance, sc.R
             )
