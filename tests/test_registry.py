@@ -1,3 +1,5 @@
+import sys
+
 import numpy as np
 import pytest
 from pymoo.optimize import minimize
@@ -233,3 +235,153 @@ def test_mopso_cd_is_reproducible_from_its_seed():
     ]
     np.testing.assert_array_equal(runs[0], runs[1])
     assert len(runs[0]) > 100
+
+
+# --- algorithm plugins (entry-point group uavobs.algorithms) ---------------------------
+
+_PLUGIN_MODULE = '''
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+BUILT = []
+
+
+def build(pop_size, tag="none", **kw):
+    """A plugin's builder: its own option (tag) and its class's (NSGA2's)."""
+    BUILT.append(tag)
+    algo = NSGA2(pop_size=pop_size, **kw)
+    algo.plugin_tag = tag
+    return algo
+
+
+def not_an_algorithm(pop_size, **kw):
+    return "an algorithm"
+'''
+
+
+def _plugin_dist(root, entries, name="uavobs_testplugin"):
+    """A distribution on ``root`` (a folder for sys.path) declaring ``entries``."""
+    root.mkdir(parents=True, exist_ok=True)
+    (root / f"{name}.py").write_text(_PLUGIN_MODULE, encoding="utf-8")
+    info = root / f"{name}-1.2.dist-info"
+    info.mkdir()
+    dist = name.replace("_", "-")
+    (info / "METADATA").write_text(
+        f"Metadata-Version: 2.1\nName: {dist}\nVersion: 1.2\n", encoding="utf-8"
+    )
+    lines = "".join(f"{k} = {v}\n" for k, v in entries.items())
+    (info / "entry_points.txt").write_text(f"[uavobs.algorithms]\n{lines}", encoding="utf-8")
+    return root
+
+
+@pytest.fixture
+def plugins(tmp_path, monkeypatch):
+    """Add a test distribution's plugins to the registry; the registry as it was after."""
+    import importlib
+
+    from uavobs.algorithms import registry
+
+    saved, saved_plugins = dict(registry.ALGORITHMS), dict(registry._PLUGINS)
+
+    def add(entries):
+        monkeypatch.syspath_prepend(str(_plugin_dist(tmp_path / "site", entries)))
+        importlib.invalidate_caches()
+        return registry._add_plugins()
+
+    yield add
+    registry.ALGORITHMS.clear()
+    registry.ALGORITHMS.update(saved)
+    registry._PLUGINS.clear()
+    registry._PLUGINS.update(saved_plugins)
+    registry._parameters.cache_clear()
+    sys.modules.pop("uavobs_testplugin", None)
+
+
+def test_an_installed_plugin_is_a_registry_name_with_its_own_options(plugins):
+    from uavobs.algorithms.registry import plugin_source
+
+    assert plugins({"myalgo": "uavobs_testplugin:build"}) == ["myalgo"]
+    assert list(ALGORITHMS)[-1] == "myalgo"
+    algo = get_algorithm("MyAlgo", pop_size=12, tag="t1", eliminate_duplicates=False)
+    assert type(algo).__name__ == "NSGA2" and algo.pop_size == 12
+    assert algo.plugin_tag == "t1" and algo.termination == default_termination()
+    with pytest.raises(ValueError, match="myalgo: unknown option.*tagg"):
+        get_algorithm("myalgo", tagg="t1")
+    assert plugin_source("myalgo") == {
+        "entry_point": "uavobs_testplugin:build",
+        "distribution": "uavobs-testplugin",
+        "version": "1.2",
+    }
+    assert plugin_source("nsga2") is None
+
+
+def test_a_plugin_runs_the_closed_loop_and_is_recorded(plugins, scenario):
+    from uavobs.planners import ParetoPlanner
+    from uavobs.simulation import simulate
+
+    plugins({"myalgo": "uavobs_testplugin:build"})
+    run = simulate(scenario, ParetoPlanner("myalgo", pop_size=8, n_iter=2), seed=0, steps=2)
+    assert run.planner["algorithm"] == "myalgo"
+    assert run.planner["algorithm_plugin"]["distribution"] == "uavobs-testplugin"
+    assert "algorithm_plugin" not in ParetoPlanner("nsga2").describe()
+
+
+def test_a_taken_or_malformed_plugin_name_is_left_out_with_a_warning(plugins):
+    entries = {
+        "nsga2": "uavobs_testplugin:build",
+        "grid": "uavobs_testplugin:build",
+        "My-Algo": "uavobs_testplugin:build",
+        "ok_one": "uavobs_testplugin:build",
+    }
+    with pytest.warns(RuntimeWarning) as record:
+        assert plugins(entries) == ["ok_one"]
+    said = sorted(str(w.message) for w in record)
+    assert len(said) == 3
+    assert "'My-Algo'" in said[0] and "not a lower-case identifier" in said[0]
+    assert "'grid'" in said[1] and "built-in name" in said[1]
+    assert "'nsga2'" in said[2] and "built-in name" in said[2]
+    assert ALGORITHMS["nsga2"].__module__ == "uavobs.algorithms.registry"
+
+
+def test_a_plugin_that_does_not_load_or_build_says_which(plugins):
+    plugins(
+        {"gone": "uavobs_no_such_module:build", "notalgo": "uavobs_testplugin:not_an_algorithm"}
+    )
+    with pytest.raises(ImportError, match=r"algorithm 'gone': cannot load its plugin 'uavobs_no"):
+        get_algorithm("gone")
+    with pytest.raises(TypeError, match="algorithm 'notalgo': .* returned a str, not a pymoo"):
+        get_algorithm("notalgo")
+
+
+def test_a_plugin_reaches_the_cli_and_a_sweeps_workers(tmp_path, scenario):
+    # a fresh process finds it by itself: the command line and loky's workers
+    import json
+    import os
+    import subprocess
+    from pathlib import Path
+
+    site = _plugin_dist(tmp_path / "site", {"myalgo": "uavobs_testplugin:build"})
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([str(site), root, env.get("PYTHONPATH", "")])
+    out = tmp_path / "cli"
+    cmd = [sys.executable, "-m", "uavobs", "simulate", "--algorithm", "myalgo"]
+    cmd += ["--steps", "2", "--out", str(out), "--quiet"]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    record = json.loads((out / "run_moo1_myalgo_seed0.json").read_text(encoding="utf-8"))
+    assert record["planner"]["algorithm_plugin"]["version"] == "1.2"
+    sweep = f"""
+from uavobs import Scenario
+from uavobs.experiments import cells_for, load_results, run_sweep
+spec = {{"kind": "pareto", "algorithm": "myalgo", "pop_size": 8, "n_iter": 2,
+         "algorithm_kwargs": {{"tag": "swept"}}}}
+cells = cells_for({{"s": Scenario.paper()}}, {{"p": spec}}, seeds=[0, 1], steps=2)
+run_sweep(cells, {str(tmp_path / "sweep")!r}, jobs=2)
+runs = load_results(cells, {str(tmp_path / "sweep")!r})
+print(sorted(r.planner["algorithm_kwargs"]["tag"] for r in runs.values()))
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", sweep], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "['swept', 'swept']"

@@ -125,7 +125,8 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--algorithm",
         default="ncmowoa",
-        help="ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd, grid, ipopt",
+        help="ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd, grid, ipopt, or the name of an "
+        "installed algorithm plugin (entry-point group uavobs.algorithms)",
     )
     s.add_argument("--seed", default="0", help="master seed (int >= 0)")
     s.add_argument(

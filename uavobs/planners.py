@@ -433,7 +433,13 @@ class ParetoPlanner:
             "n_iter": self.n_iter,
             "algorithm_kwargs": dict(self.algorithm_kwargs),
         }
-        if self._template is not None:
+        if self._template is None:
+            from uavobs.algorithms.registry import plugin_source
+
+            source = plugin_source(self.algorithm)
+            if source is not None:  # an installed plugin's name: where it came from
+                d["algorithm_plugin"] = source
+        else:
             from uavobs._plain import plain
 
             # an Algorithm instance: its class, population and public settings (its

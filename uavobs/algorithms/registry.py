@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import functools
 import inspect
+import re
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -20,7 +22,9 @@ from uavobs._checks import check_int, is_integer
 
 __all__ = [
     "ALGORITHMS",
+    "ENTRY_POINT_GROUP",
     "PAPER_ALGORITHMS",
+    "plugin_source",
     "get_algorithm",
     "default_termination",
     "DEFAULT_POP_SIZE",
@@ -131,16 +135,117 @@ ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
     "nsga3": _nsga3,
     "mopso_cd": _mopso_cd,
 }
-"""Every registry name; ``mopso_cd`` is pymoo's own MOPSO-CD, kept for reference."""
+"""Every registry name; ``mopso_cd`` is pymoo's own MOPSO-CD, kept for reference. The
+names of installed plugins (`ENTRY_POINT_GROUP`) follow the built-in ones."""
+
+ENTRY_POINT_GROUP = "uavobs.algorithms"
+"""The entry-point group of algorithm plugins: an installed distribution that declares
+
+    [project.entry-points."uavobs.algorithms"]
+    myalgo = "mypackage.module:build"
+
+adds the name ``myalgo`` to `ALGORITHMS`, in every process that imports uavobs (a sweep's
+workers and the command line included). ``build(pop_size, **options)`` returns a pymoo
+``Algorithm``, as the built-in entries do; it is imported at its first use."""
+
+#: names a plugin may not take: the built-in ones, and the CLI's planners other than these
+_RESERVED = ("grid", "ipopt")
+_PLUGINS: dict[str, Any] = {}  # plugin name -> its importlib.metadata EntryPoint
+
+
+class _Plugin:
+    """An entry point's factory, imported at its first call (a picklable module-level
+    class: an `ALGORITHMS` value is called in a sweep's workers)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def factory(self) -> Callable[..., Any]:
+        ep = _PLUGINS[self.name]
+        try:
+            factory = ep.load()
+        except Exception as exc:  # an ImportError, or whatever the plugin's import raised
+            raise ImportError(
+                f"algorithm {self.name!r}: cannot load its plugin {ep.value!r} (entry point "
+                f"of {ENTRY_POINT_GROUP!r}): {type(exc).__name__}: {exc}"
+            ) from exc
+        if not callable(factory):
+            raise TypeError(
+                f"algorithm {self.name!r}: its plugin {ep.value!r} is a "
+                f"{type(factory).__name__}, not a callable build(pop_size, **options)"
+            )
+        return factory
+
+    def __call__(self, pop_size: int, **kw: Any) -> Algorithm:
+        algo = self.factory()(pop_size, **kw)
+        if not isinstance(algo, Algorithm):
+            raise TypeError(
+                f"algorithm {self.name!r}: its plugin {_PLUGINS[self.name].value!r} returned "
+                f"a {type(algo).__name__}, not a pymoo Algorithm"
+            )
+        return algo
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_Plugin, (self.name,))
+
+
+def _add_plugins() -> list[str]:
+    """Add the installed plugins of `ENTRY_POINT_GROUP` to `ALGORITHMS` (once, when this
+    module is imported); return the names added. A plugin whose name is not a lower-case
+    identifier, or is taken by a built-in entry, another plugin or the CLI's ``grid`` and
+    ``ipopt``, is left out with a warning naming it (a name never changes meaning with
+    what else is installed)."""
+    from importlib.metadata import entry_points
+
+    added: list[str] = []
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: (e.name, e.value)):
+        name = ep.name
+        if name in _PLUGINS and _PLUGINS[name].value == ep.value:
+            continue  # the same plugin seen twice (one distribution on two paths)
+        if not re.fullmatch(r"[a-z][a-z0-9_]*", name):
+            why = "is not a lower-case identifier ([a-z][a-z0-9_]*)"
+        elif name in _RESERVED or (name in ALGORITHMS and name not in _PLUGINS):
+            why = "is a built-in name"
+        elif name in _PLUGINS:
+            why = f"is also the plugin {_PLUGINS[name].value!r}"
+        else:
+            _PLUGINS[name] = ep
+            ALGORITHMS[name] = _Plugin(name)
+            added.append(name)
+            continue
+        warnings.warn(
+            f"uavobs: algorithm plugin {name!r} ({ep.value!r}) ignored: its name {why}",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return added
+
+
+def plugin_source(name: str) -> dict[str, Any] | None:
+    """For a plugin's name, its entry point and the distribution that declares it (name
+    and version, for the run record); None for a built-in name."""
+    ep = _PLUGINS.get(name)
+    if ep is None:
+        return None
+    dist = getattr(ep, "dist", None)
+    return {
+        "entry_point": ep.value,
+        "distribution": None if dist is None else dist.name,
+        "version": None if dist is None else dist.version,
+    }
+
 
 PAPER_ALGORITHMS = ("ncmowoa", "mopso", "nsga2", "moedo", "nsga3")
 """The five algorithms of the paper's Table 5, in its order."""
+
+_add_plugins()
 
 
 def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any) -> Algorithm:
     """A fresh, configured algorithm by registry name; ``overrides`` go to its constructor.
 
-    Names: ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd. The algorithm comes with the
+    Names: ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd, and those of installed plugins
+    (`ENTRY_POINT_GROUP`). The algorithm comes with the
     paper's 30 iterations as its termination (`default_termination()`, ``("n_gen", 31)``),
     so ``minimize(problem, get_algorithm("ncmowoa"), seed=1)`` runs them; ``minimize``'s
     own termination argument, if given, wins, and an override ``termination=`` replaces
@@ -176,7 +281,12 @@ def _parameters(name: str) -> dict[str, tuple[Any, bool]]:
     registry class's MRO (pymoo's ``Algorithm`` swallows unknown keywords in ``**kwargs``,
     so a misspelt option would otherwise be ignored without a word)."""
     params = {k: (v, True) for k, v in _BUILDER_OPTIONS.get(name, {}).items()}
-    for klass in type(ALGORITHMS[name](DEFAULT_POP_SIZE)).__mro__:
+    entry = ALGORITHMS[name]
+    if isinstance(entry, _Plugin):  # a plugin's builder takes options of its own too
+        for i, p in enumerate(inspect.signature(entry.factory()).parameters.values()):
+            if i > 0 and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY):
+                params.setdefault(p.name, (p.default, False))
+    for klass in type(entry(DEFAULT_POP_SIZE)).__mro__:
         init = klass.__dict__.get("__init__")
         if init is None or klass is object:
             continue
