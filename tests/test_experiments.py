@@ -1068,6 +1068,42 @@ def test_a_dying_worker_leaves_no_temporary_of_a_neighbour_killed_while_saving(t
     assert sorted(p.name for p in out.glob(".*.tmp")) == []
 
 
+class RaisingWhenPlanner(DyingWhenPlanner):
+    """`DyingWhenPlanner` that raises instead of dying once ``file`` exists: a cell's error
+    under errors="raise", on which joblib kills the pool (the saving neighbour with it)."""
+
+    def plan(self, state):
+        if state.k == 1 and os.getpid() != self.parent:
+            deadline = time.time() + 60
+            while not os.path.exists(self.file) and time.time() < deadline:
+                time.sleep(0.02)
+            raise RuntimeError("a cell's own error")
+        return super().plan(state)
+
+
+def test_a_raise_sweep_stopped_by_a_cell_error_leaves_no_temporary_of_a_killed_neighbour(
+    tmp_path,
+):
+    # found by the resource review: a cell's error under errors="raise" (the default) makes
+    # joblib kill the pool, and a neighbour cut short in its save left its hidden
+    # temporaries in the folder (1 of 6 such sweeps of 60 cells) until a sweep into it
+    # was started again
+    marker = str(tmp_path / "marker")
+    paper = {"paper": Scenario.paper()}
+    spec = {"kind": "test_experiments:SlowSavePlanner", "parent": os.getpid(), "marker": marker}
+    innocent = cells_for(paper, {"slow_save": spec}, [0], steps=2)
+    spec = {"kind": "test_experiments:RaisingWhenPlanner", "parent": os.getpid()}
+    failing = cells_for(paper, {"raising": {**spec, "file": marker + ".saving"}}, [5], steps=3)
+    from uavobs.simulation import Run
+
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError, match="a cell's own error"):
+        run_sweep([*innocent, *failing], out, jobs=2)
+    assert os.path.exists(marker + ".saving")  # the neighbour was saving at the error
+    assert not Run.is_complete(cell_path(out, innocent[0]))  # and was killed in its save
+    assert sorted(p.name for p in out.glob(".*.tmp")) == []
+
+
 class NappingPlanner:
     """A planner that sleeps at step 1 in a worker and logs when ("start end")."""
 

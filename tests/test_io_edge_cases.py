@@ -442,6 +442,24 @@ def test_a_folder_that_refuses_the_temporary_names_the_target(tmp_path, monkeypa
     assert info.value.filename == str(target)
 
 
+def test_a_refused_chmod_closes_the_temporary_and_removes_it(tmp_path, monkeypatch):
+    # found by the resource review: a file system that refuses chmod (some FUSE and
+    # network mounts) left the temporary's descriptor open, one per failed save
+    from uavobs import _io
+
+    def refuse(path, mode, **kwargs):
+        raise PermissionError(1, "Operation not permitted", path)
+
+    monkeypatch.setattr(os, "chmod", refuse)
+    fds = len(os.listdir("/proc/self/fd")) if os.path.isdir("/proc/self/fd") else None
+    for _ in range(5):
+        with pytest.raises(PermissionError):
+            _io.atomic_write_files({tmp_path / "run.json": "x", tmp_path / "run.npz": "y"})
+    if fds is not None:
+        assert len(os.listdir("/proc/self/fd")) == fds
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def test_the_folder_is_synced_after_the_renames(tmp_path, monkeypatch):
     import stat
 

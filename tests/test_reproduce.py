@@ -207,3 +207,20 @@ def test_fig15_labels_the_bias_panel_in_degrees():
     labels = [ax.get_ylabel() for ax in fig.axes]
     plt.close(fig)
     assert labels == ["ITAE / 1e3 [m s²]", "ITAE / 1e3 [deg s²]", "ITAE / 1e3 [s²]"]
+
+
+def test_png_bytes_closes_the_figure_also_when_drawing_it_fails():
+    # found by the resource review: a savefig that raised left the figure in pyplot's
+    # registry, so a loop of failing renders kept every figure open
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from uavobs.plots import png_bytes
+
+    fig = plt.figure()
+    fig.add_subplot().plot([1.0, 2.0])
+    with pytest.raises(ValueError):
+        png_bytes(fig, dpi=-1)  # matplotlib refuses a negative dpi
+    assert not plt.fignum_exists(fig.number)
+    fig = plt.figure()
+    assert png_bytes(fig).startswith(b"\x89PNG") and not plt.fignum_exists(fig.number)

@@ -80,8 +80,10 @@ def atomic_write_files(files: Mapping[str, bytes | str], remove_stale: bool = Fa
                 raise OSError(exc.errno, exc.strerror, path) from exc
             staged.append((tmp, path))
             try:
-                os.chmod(tmp, 0o666 & ~_UMASK)
+                # the descriptor is owned by the file object first, so that a chmod the file
+                # system refuses closes it too (it stayed open, one per failed save)
                 with os.fdopen(fd, "wb") as fh:
+                    os.chmod(tmp, 0o666 & ~_UMASK)
                     fh.write(data)
                     fh.flush()
                     os.fsync(fh.fileno())

@@ -634,7 +634,8 @@ def run_sweep(
     A saved cell is reused only when it is known to be this cell's (`load_results` checks
     the same); the sweep holds a lock on ``out_dir`` (`LOCK_NAME`), so a second sweep into
     the same folder is refused while one runs (BlockingIOError); temporary files that a
-    killed save of a cell left are removed before it is recomputed; ``jobs`` is not used
+    killed save of a cell left are removed before it is recomputed, and by a local sweep
+    that an error stops (its workers are killed, a save among them); ``jobs`` is not used
     with a ``scheduler``.
 
     An error in a cell carries the cell's key in a note (``exc.__notes__``). With
@@ -913,38 +914,56 @@ def _run_sweep_locked(
                         sent.append(c)
                     yield delayed(_run_caught)(c, out_dir, catch=keep_going, parent=me)
 
-            for c, result in par(tasks()):
-                reported.add(c.key)
-                finished(c, result if isinstance(result, Exception) else None)
+            results = par(tasks())
+            try:
+                for c, result in results:
+                    reported.add(c.key)
+                    finished(c, result if isinstance(result, Exception) else None)
+            except BaseException:
+                # an error raised here (a progress callback's, a Ctrl-C between two results)
+                # leaves the generator open: closed now, joblib stops the workers before the
+                # sweep removes their temporaries (an error from a worker has closed it)
+                results.close()
+                raise
 
         pending, broke = todo, False
-        while pending:
-            sent: list[Cell] = []
-            try:
-                run_local(pending, jobs, sent)
-                break
-            except BrokenExecutor:  # loky's TerminatedWorkerError: a worker process died
-                taken = list(sent)
-                if not keep_going or not taken:  # not taken: the pool broke by itself
-                    raise
-                broke = True
-            # a crash or an out-of-memory kill took the pool and the cells it had been
-            # sent: those not yet reported run one at a time, each alone in a worker, so
-            # that a death is the error of the cell that caused it; the cells never sent
-            # go on in a new pool of ``jobs`` workers
-            for c in taken:
-                if c.key in reported:
-                    continue
-                if _done(out_dir, c):  # saved before the pool went down
-                    reported.add(c.key)
-                    finished(c)
-                    continue
+        try:
+            while pending:
+                sent: list[Cell] = []
                 try:
-                    run_local([c], 2)  # 2: a worker process (one job runs in this one)
-                except BrokenExecutor as exc:
-                    reported.add(c.key)
-                    finished(c, _in_cell(c, exc, crossing=False))
-            pending = pending[len(taken) :]
+                    run_local(pending, jobs, sent)
+                    break
+                except BrokenExecutor:  # loky's TerminatedWorkerError: a worker process died
+                    taken = list(sent)
+                    if not keep_going or not taken:  # not taken: the pool broke by itself
+                        raise
+                    broke = True
+                # a crash or an out-of-memory kill took the pool and the cells it had been
+                # sent: those not yet reported run one at a time, each alone in a worker, so
+                # that a death is the error of the cell that caused it; the cells never sent
+                # go on in a new pool of ``jobs`` workers
+                for c in taken:
+                    if c.key in reported:
+                        continue
+                    if _done(out_dir, c):  # saved before the pool went down
+                        reported.add(c.key)
+                        finished(c)
+                        continue
+                    try:
+                        run_local([c], 2)  # 2: a worker process (one job runs in this one)
+                    except BrokenExecutor as exc:
+                        reported.add(c.key)
+                        finished(c, _in_cell(c, exc, crossing=False))
+                pending = pending[len(taken) :]
+        except BaseException:
+            # a sweep stopped by an error (a cell's under errors="raise", a dying worker,
+            # Ctrl-C): joblib has killed the pool's workers (loky's abort) before the error
+            # got here, so a neighbour cut short in its save left hidden temporaries, which
+            # only a sweep started again into this folder would remove; none is being
+            # written now. Suppressed: an OSError here must not hide the sweep's error
+            with contextlib.suppress(OSError):
+                _remove_stale_temporaries(out_dir, todo)
+            raise
         if broke:
             # loky SIGKILLs the pool's other workers too: a save cut short left its hidden
             # temporaries, of a cell that is done now, which no later sweep removes (it

@@ -1,7 +1,10 @@
 """The paper's figures, drawn with matplotlib; functions return the Figure.
 
 The backend is the caller's: a notebook shows the figures inline, the CLI selects Agg
-before it draws (`uavobs.cli.main`), and `png_bytes` renders any figure to PNG.
+before it draws (`uavobs.cli.main`), and `png_bytes` renders any figure to PNG and closes
+it. The figures are pyplot's (``plt.subplots``), so pyplot holds each one until it is
+closed: a loop that draws without `png_bytes` closes its own (``plt.close(fig)``), or it
+keeps every figure (about 0.7 MB each for Fig. 11).
 """
 
 from __future__ import annotations
@@ -31,10 +34,13 @@ __all__ = [
 
 
 def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
-    """The figure as PNG bytes (for a caller that writes its files as one set); closes it."""
+    """The figure as PNG bytes (for a caller that writes its files as one set); closes it,
+    also when drawing it fails (pyplot keeps every figure open until it is closed)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    plt.close(fig)
+    try:
+        fig.savefig(buf, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
     return buf.getvalue()
 
 
