@@ -224,3 +224,236 @@ def test_png_bytes_closes_the_figure_also_when_drawing_it_fails():
     assert not plt.fignum_exists(fig.number)
     fig = plt.figure()
     assert png_bytes(fig).startswith(b"\x89PNG") and not plt.fignum_exists(fig.number)
+
+
+# ---------------------------------------------------------------- figures (review of plots)
+
+
+def _plot_runs(steps=6, seeds=(0, 1)):
+    from uavobs.planners import ParetoPlanner
+    from uavobs.simulation import simulate
+
+    sc = Scenario.paper()
+    return [simulate(sc, ParetoPlanner(algorithm="ncmowoa"), seed=s, steps=steps) for s in seeds]
+
+
+def _with(run, **arrays):
+    import dataclasses
+
+    return dataclasses.replace(run, arrays={**run.arrays, **arrays})
+
+
+def _map(nx=4, ny=4, step=10.0, j=None):
+    from uavobs.observability import ObservabilityMap
+
+    xs, ys = step * np.arange(nx), step * np.arange(ny)
+    J = np.add.outer(ys, xs) / (step * max(nx + ny - 2, 1)) * 2.0 if j is None else j
+    return ObservabilityMap(xs, ys, np.asarray(J, float), (0.0, 0.0), (20.0, 20.0), 3.0, 0.01)
+
+
+def test_figures_draw_the_run_arrays():
+    # a regression guard: what Figs. 11/12/13 draw is the Run's arrays (t = k dt; step
+    # series at t[1:]; degrees where labelled; the PCRLB as given; the line at J-hat = 1)
+    import matplotlib.pyplot as plt
+
+    from uavobs.pcrlb import pcrlb_localization
+    from uavobs.plots import plot_comparison, plot_estimation, plot_trajectory_and_turn_rate
+
+    runs = _plot_runs(seeds=(0, 1, 2))
+    r = runs[0]
+    np.testing.assert_allclose(r.time, r.scenario.dt * np.arange(r.n_steps + 1))
+    fig = plot_trajectory_and_turn_rate(r)
+    a, b = fig.axes
+    np.testing.assert_allclose(a.get_lines()[0].get_xydata(), r.positions)
+    np.testing.assert_allclose(
+        b.get_lines()[0].get_xydata(), np.c_[r.time[1:], np.degrees(r.controls[:, 1])]
+    )
+    plt.close(fig)
+    pc = pcrlb_localization(r)
+    fig = plot_estimation(r, pcrlb=pc)
+    ax = fig.axes
+    np.testing.assert_allclose(
+        ax[1].get_lines()[0].get_xydata(), np.c_[r.time, r.localization_error]
+    )
+    np.testing.assert_allclose(ax[1].get_lines()[1].get_xydata(), np.c_[r.time, pc])
+    np.testing.assert_allclose(
+        ax[2].get_lines()[0].get_xydata(), np.c_[r.time, np.degrees(r.bias_error)]
+    )
+    np.testing.assert_allclose(ax[3].get_lines()[0].get_xydata(), np.c_[r.time[1:], r.j_hat])
+    assert list(ax[3].get_lines()[1].get_ydata()) == [1.0, 1.0]
+    plt.close(fig)
+    fig = plot_comparison({"g": runs})
+    Y = np.array([x.localization_error for x in runs])
+    np.testing.assert_allclose(fig.axes[1].get_lines()[0].get_ydata(), np.median(Y, axis=0))
+    band = fig.axes[1].collections[0].get_paths()[0].vertices
+    lo, hi = np.percentile(Y, [25, 75], axis=0)
+    for v in lo, hi:  # the band's outline passes through both quartile curves
+        assert all(np.isclose(band[:, 1], y).any() for y in v)
+    assert "IQR" in fig.axes[1].get_lines()[0].get_label()
+    plt.close(fig)
+
+
+def test_map_cells_are_centred_on_their_grid_points():
+    # found by review: imshow got the first and last grid points as its extent, which are
+    # the outer cell edges, so every cell was drawn up to half a cell off its point (5 m at
+    # a 10 m grid) and the white unobservable cells did not sit inside the red J = 1 contour
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_observability_maps
+
+    fig = plot_observability_maps([_map()])
+    ext = fig.axes[0].images[0].get_extent()
+    plt.close(fig)
+    np.testing.assert_allclose(ext, [-5.0, 35.0, -5.0, 35.0])
+
+
+def test_several_maps_keep_their_titles_and_labels_inside_the_figure():
+    # found by review: with 2 or more maps, constrained layout put the titles above and
+    # the x labels below the figure's edge (cut off in the PNG of `uavobs map`)
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_observability_maps
+
+    fig = plot_observability_maps([_map(), _map(), _map()])
+    fig.canvas.draw()
+    bb = fig.get_tightbbox(fig.canvas.get_renderer())
+    w, h = fig.get_size_inches()
+    plt.close(fig)
+    assert bb.x0 >= 0 and bb.y0 >= 0 and bb.x1 <= w and bb.y1 <= h
+
+
+def test_a_map_of_one_row_or_without_a_crossing_draws():
+    # found by review: a grid of one cell (or one row) failed in matplotlib's contour
+    # ("Input z must be at least a (2, 2) shaped array")
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_observability_maps, png_bytes
+
+    for mp in (_map(1, 1, j=[[3.0]]), _map(5, 1), _map(j=np.full((4, 4), 0.5))):
+        assert png_bytes(plot_observability_maps([mp]))[:4] == b"\x89PNG"
+    assert plt.get_fignums() == []
+
+
+def test_estimation_figure_says_when_j_hat_was_not_computed():
+    # found by review: a planner that reports NaN J-hat got an empty panel (d) with only the
+    # unobservability line, and a linear axis from -0.05 to 0.05 s; nothing said why
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_estimation
+
+    r = _plot_runs(seeds=(0,))[0]
+    fig = plot_estimation(_with(r, j_hat=np.full(r.n_steps, np.nan)))
+    texts = [t.get_text() for t in fig.axes[3].texts]
+    xlim = fig.axes[3].get_xlim()
+    plt.close(fig)
+    assert any("not finite" in t and f"{r.n_steps} of {r.n_steps}" in t for t in texts)
+    assert xlim == (r.time[0], r.time[-1])
+
+
+def test_comparison_not_log_where_a_panel_has_nothing_positive_and_says_no_j_hat():
+    # found by review: Figs. 13/14 set every panel to log unconditionally, so a panel with
+    # no positive value (here a bias error of 0) drew nothing but a "cannot be log-scaled"
+    # warning; a group without J-hat was listed in the legend and drawn nowhere
+    import warnings
+
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_comparison
+
+    runs = _plot_runs()
+    zero = [_with(r, bias_error=np.zeros_like(r.bias_error)) for r in runs]
+    nan = [_with(r, j_hat=np.full(r.n_steps, np.nan)) for r in runs]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig = plot_comparison({"zero": zero, "user": nan})
+    scales = [a.get_yscale() for a in fig.axes]
+    texts = [t.get_text() for t in fig.axes[3].texts]
+    plt.close(fig)
+    assert scales[1:] == ["log", "linear", "log"]
+    assert any("not finite" in t and "user" in t for t in texts)
+
+
+def test_comparison_tells_ten_and_more_groups_apart():
+    # found by review: groups 0 and 10 got the same colour and the same solid line (the
+    # colour cycle has 10), so the legend could not tell them apart; a line style now
+    # changes with the colour (also for grayscale)
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_comparison
+
+    r = _plot_runs(seeds=(0,))[0]
+    fig = plot_comparison({f"g{i}": [r] for i in range(12)}, with_estimates=False)
+    styles = [(ln.get_color(), ln.get_linestyle()) for ln in fig.axes[0].get_lines()]
+    plt.close(fig)
+    assert len(set(styles)) == 12
+    assert len({s for _, s in styles[:5]}) >= 4  # the paper's five: apart without colour
+
+
+def test_comparison_refuses_empty_and_ragged_groups_by_name():
+    # found by review: {} failed with StopIteration, an empty group with IndexError, runs
+    # of different lengths in a group with numpy's "inhomogeneous shape"
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from uavobs.plots import plot_comparison
+
+    a, b = _plot_runs(steps=3, seeds=(0,))[0], _plot_runs(steps=4, seeds=(1,))[0]
+    with pytest.raises(ValueError, match="at least one group"):
+        plot_comparison({})
+    with pytest.raises(ValueError, match=r"groups\['x'\]: no runs"):
+        plot_comparison({"x": []})
+    with pytest.raises(ValueError, match=r"same number of steps, got \[3, 4\]"):
+        plot_comparison({"x": [a, b]})
+    assert plt.get_fignums() == []
+
+
+def test_itae_bars_leave_out_missing_values_and_say_so():
+    # found by review: a None (observability ITAE of a run without J-hat), NaN or inf made
+    # the median NaN or inf and the bar vanished without a word; an empty list was an
+    # IndexError
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_itae_bars
+
+    keys = ("itae_localization", "itae_observability")
+    table = {
+        "a": {"itae_localization": [1e3, np.inf, 3e3], "itae_observability": [None, None]},
+        "b": {"itae_localization": [2e3], "itae_observability": []},
+    }
+    fig = plot_itae_bars(table, keys)
+    heights = [[p.get_height() for p in ax.patches] for ax in fig.axes]
+    texts = [[t.get_text() for t in ax.texts] for ax in fig.axes]
+    plt.close(fig)
+    assert heights == [[2.0, 2.0], [0.0, 0.0]]
+    assert texts == [["2 of 3"], ["n/a", "n/a"]]
+
+
+def test_one_step_series_are_drawn_with_a_marker():
+    # found by review: a 1-step run's turn rate and J-hat are one point each, which a line
+    # without a marker does not draw: the panels looked empty
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_comparison, plot_estimation, plot_trajectory_and_turn_rate
+
+    r = _plot_runs(steps=1, seeds=(0,))[0]
+    figs = [plot_trajectory_and_turn_rate(r), plot_estimation(r), plot_comparison({"g": [r]})]
+    lines = [figs[0].axes[1].get_lines()[0], figs[1].axes[3].get_lines()[0]]
+    lines.append(figs[2].axes[3].get_lines()[0])
+    markers = [ln.get_marker() for ln in lines]
+    for f in figs:
+        plt.close(f)
+    assert markers == ["o", "o", "o"]
+
+
+def test_a_figure_that_fails_is_closed():
+    # found by review: a plot function that raised half-way left its figure open in pyplot
+    # (a notebook shows it; a long session accumulates them)
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from uavobs.plots import plot_estimation
+
+    r = _plot_runs(steps=3, seeds=(0,))[0]
+    with pytest.raises(ValueError):
+        plot_estimation(r, pcrlb=np.ones(2))  # a bound of the wrong length
+    assert plt.get_fignums() == []

@@ -9,9 +9,11 @@ keeps every figure (about 0.7 MB each for Fig. 11).
 
 from __future__ import annotations
 
+import functools
 import io
-from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, ParamSpec
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -33,6 +35,43 @@ __all__ = [
 ]
 
 
+_P = ParamSpec("_P")
+
+# one style per group of runs: colour and line style both change, so groups stay apart in
+# grayscale and past the 10 colours of the cycle (group i and group i + 10 differ in style)
+_STYLES = ("-", "--", "-.", ":")
+
+
+def _style(i: int) -> dict[str, str]:
+    return {"color": f"C{i % 10}", "ls": _STYLES[(i + i // 10) % len(_STYLES)]}
+
+
+def _closed_on_error(fn: Callable[_P, Figure]) -> Callable[_P, Figure]:
+    """A figure function that fails half-way closes its figure (pyplot would keep it open,
+    and a notebook would show the half-drawn figure)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> Figure:
+        before = set(plt.get_fignums())
+        try:
+            return fn(*args, **kwargs)
+        except BaseException:
+            for num in set(plt.get_fignums()) - before:
+                plt.close(num)
+            raise
+
+    return wrapper
+
+
+def _marker(y) -> dict[str, str]:
+    """A marker for a series of one finite point (a line alone draws nothing of it)."""
+    return {"marker": "o"} if np.isfinite(np.asarray(y, dtype=float)).sum() == 1 else {}
+
+
+def _note(ax, text: str) -> None:
+    ax.text(0.5, 0.8, text, transform=ax.transAxes, ha="center", va="center", fontsize=8, wrap=True)
+
+
 def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
     """The figure as PNG bytes (for a caller that writes its files as one set); closes it,
     also when drawing it fails (pyplot keeps every figure open until it is closed)."""
@@ -44,13 +83,25 @@ def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
+def _cell_extent(v: np.ndarray) -> tuple[float, float]:
+    """imshow's extent is the outer edges of the cells, not their centres: half a cell out
+    (a single cell: half a metre)."""
+    half = (v[1] - v[0]) / 2 if len(v) > 1 else 0.5
+    return float(v[0] - half), float(v[-1] + half)
+
+
+@_closed_on_error
 def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0) -> Figure:
     """Fig. 9/10: J-hat heatmaps side by side, unobservable cells (J-hat >= 1) marked."""
     n = len(maps)
-    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, constrained_layout=True)
+    if n == 0:
+        raise ValueError("maps: need at least one ObservabilityMap")
+    # "compressed": the layout for fixed-aspect axes with a shared colorbar (constrained
+    # layout left the titles and x labels of 2 or more maps outside the figure)
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, layout="compressed")
     im = None
     for ax, mp in zip(axes[0], maps, strict=True):
-        ext = (mp.xs[0], mp.xs[-1], mp.ys[0], mp.ys[-1])
+        ext = (*_cell_extent(mp.xs), *_cell_extent(mp.ys))
         im = ax.imshow(
             np.minimum(mp.J, vmax),
             origin="lower",
@@ -69,7 +120,9 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
             alpha=0.85,
             aspect="equal",
         )
-        ax.contour(mp.xs, mp.ys, mp.J, levels=[1.0], colors="red", linewidths=0.8)
+        finite = mp.J[np.isfinite(mp.J)]
+        if min(mp.J.shape) >= 2 and finite.size and finite.min() < 1.0 <= finite.max():
+            ax.contour(mp.xs, mp.ys, mp.J, levels=[1.0], colors="red", linewidths=0.8)
         ax.plot(*mp.start, "o", color="tab:orange", label="start $p_0$")
         ax.plot(*mp.target, "*", color="tab:red", markersize=12, label="target")
         ax.set_title(
@@ -80,21 +133,27 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.legend(loc="lower right", fontsize=7)
-    assert im is not None  # plt.subplots refuses n = 0 maps, so the loop ran
+    assert im is not None  # n >= 1 maps, so the loop ran
     fig.colorbar(
         im,
         ax=axes[0].tolist(),
         shrink=0.85,
+        extend="max",  # values above vmax are drawn at vmax
         label=r"$\hat J = (\kappa/\mathrm{MMD}_b)^2$ (white: $\hat J \geq 1$)",
     )
     return fig
 
 
-def _save_safe_log(ax, y):
-    if np.all(np.asarray(y) > 0):
+def _save_safe_log(ax, *ys):
+    """Log scale when every finite value is positive (and there is one); NaN and inf are
+    not drawn either way, so they do not decide the scale."""
+    v = np.concatenate([np.ravel(np.asarray(y, dtype=float)) for y in ys])
+    v = v[np.isfinite(v)]
+    if v.size and np.all(v > 0):
         ax.set_yscale("log")
 
 
+@_closed_on_error
 def plot_trajectory_and_turn_rate(run: Run) -> Figure:
     """Fig. 11: (a) UAV trajectory with the target and the estimate track, (b) turn rate."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
@@ -118,15 +177,20 @@ def plot_trajectory_and_turn_rate(run: Run) -> Figure:
     a.set_ylabel("y [m]")
     a.set_title("(a) UAV flight trajectory")
     a.legend(fontsize=8)
-    b.plot(run.time[1:], np.degrees(run.controls[:, 1]), lw=1.0)
-    b.axhline(np.degrees(run.scenario.turn_rate_bounds[1]), ls="--", color="grey", lw=0.8)
+    w = np.degrees(run.controls[:, 1])
+    b.plot(run.time[1:], w, lw=1.0, label="turn rate", **_marker(w))
+    b.axhline(
+        np.degrees(run.scenario.turn_rate_bounds[1]), ls="--", color="grey", lw=0.8, label="bounds"
+    )
     b.axhline(np.degrees(run.scenario.turn_rate_bounds[0]), ls="--", color="grey", lw=0.8)
     b.set_xlabel("t [s]")
     b.set_ylabel("turn rate [deg/s]")
     b.set_title("(b) turn rate")
+    b.legend(fontsize=8)
     return fig
 
 
+@_closed_on_error
 def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
     """Fig. 12: (a) estimate track, (b) localization error, (c) bias error, (d) J-hat."""
     fig, ax = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
@@ -143,16 +207,21 @@ def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
         ax[0, 1].legend(fontsize=8)
     _save_safe_log(ax[0, 1], run.localization_error)
     ax[0, 1].set_xlabel("t [s]")
-    ax[0, 1].set_ylabel("[m]")
+    ax[0, 1].set_ylabel("localization error [m]")
     ax[0, 1].set_title("(b) localization error")
     ax[1, 0].plot(run.time, np.degrees(run.bias_error), lw=1.0)
     _save_safe_log(ax[1, 0], run.bias_error)
     ax[1, 0].set_xlabel("t [s]")
-    ax[1, 0].set_ylabel("[deg]")
+    ax[1, 0].set_ylabel("bias error [deg]")
     ax[1, 0].set_title("(c) bearing bias estimation error")
-    ax[1, 1].plot(run.time[1:], run.j_hat, lw=1.0, label=r"$(\kappa/\mathrm{MMD}_b)^2$")
+    j = np.asarray(run.j_hat, dtype=float)
+    ax[1, 1].plot(run.time[1:], j, lw=1.0, label=r"$(\kappa/\mathrm{MMD}_b)^2$", **_marker(j))
     ax[1, 1].axhline(1.0, color="tab:red", ls="--", lw=0.9, label="unobservability line")
-    _save_safe_log(ax[1, 1], run.j_hat)
+    _save_safe_log(ax[1, 1], j)
+    n_bad = int(np.sum(~np.isfinite(j)))
+    if n_bad:  # a planner that does not compute J-hat reports NaN: say so, not a bare panel
+        _note(ax[1, 1], f"$\\hat J$ not finite (not computed?) on {n_bad} of {j.size} steps")
+        ax[1, 1].set_xlim(run.time[0], run.time[-1])
     ax[1, 1].set_xlabel("t [s]")
     ax[1, 1].set_ylabel(r"$\hat J$")
     ax[1, 1].set_title("(d) distributional observability")
@@ -160,48 +229,88 @@ def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
     return fig
 
 
-def _band(ax, t, Y, label, color=None):
-    Y = np.asarray(Y)
-    med = np.median(Y, axis=0)
-    (line,) = ax.plot(t, med, lw=1.2, label=f"{label} (median)", color=color)
-    if Y.shape[0] > 1:
-        lo, hi = np.percentile(Y, [25, 75], axis=0)
-        ax.fill_between(t, lo, hi, alpha=0.2, color=line.get_color())
+def _band(ax, t, Y, label, style):
+    """Median over runs and, with 2 or more runs, the inter-quartile band; each over the runs
+    with a value (not NaN) at that time (a step no run has stays a gap; inf counts)."""
+    Y = np.asarray(Y, dtype=float)
+    with warnings.catch_warnings():
+        # an all-NaN column is NaN (a gap); a quartile between inf and a number is NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        med = np.nanmedian(Y, axis=0)
+        lo, hi = np.nanpercentile(Y, [25, 75], axis=0)
+    n = Y.shape[0]
+    name = f"{label} (median, IQR band, {n} runs)" if n > 1 else f"{label} (1 run)"
+    ax.plot(t, med, lw=1.2, label=name, **style, **_marker(med))
+    if n > 1:
+        ax.fill_between(t, lo, hi, alpha=0.2, color=style["color"])
 
 
+@_closed_on_error
 def plot_comparison(
     groups: Mapping[str, Sequence[Run]], title: str = "", with_estimates: bool = True
 ) -> Figure:
     """Figs. 13/14: localization error, bias error and J-hat per group of runs.
 
-    ``groups`` maps a label to a list of runs (Monte Carlo seeds); the median is drawn with
-    the inter-quartile band.
+    ``groups`` maps a label to a list of runs (Monte Carlo seeds) of one step count; the
+    median is drawn with the inter-quartile band (over the runs with a value, not NaN).
     """
+    if not groups:
+        raise ValueError("groups: need at least one group of runs")
+    for label, runs in groups.items():
+        if len(runs) == 0:
+            raise ValueError(f"groups[{label!r}]: no runs")
+        if len({len(r.time) for r in runs}) > 1:
+            raise ValueError(
+                f"groups[{label!r}]: every run of a group must have the same number of steps, "
+                f"got {sorted({r.n_steps for r in runs})}"
+            )
     ncols = 4 if with_estimates else 3
     fig, ax = plt.subplots(1, ncols, figsize=(4.4 * ncols, 4), constrained_layout=True)
     i = 0
     if with_estimates:
-        for label, runs in groups.items():
+        for g, (label, runs) in enumerate(groups.items()):
             e = runs[0].estimates
             ax[0].plot(
-                e[:, 0], e[:, 1], ".-", ms=1.5, lw=0.6, label=f"{label} (seed {runs[0].seed})"
+                e[:, 0],
+                e[:, 1],
+                marker=".",
+                ms=1.5,
+                lw=0.6,
+                label=f"{label} (seed {runs[0].seed})",
+                **_style(g),
             )
-        ax[0].plot(*next(iter(groups.values()))[0].scenario.target, "*", color="tab:red", ms=12)
+        ax[0].plot(
+            *next(iter(groups.values()))[0].scenario.target,
+            "*",
+            color="tab:red",
+            ms=12,
+            label="target",
+        )
         ax[0].set_xlabel("x [m]")
         ax[0].set_ylabel("y [m]")
         ax[0].set_title("(a) target estimation trajectories")
         ax[0].legend(fontsize=7)
         i = 1
-    for label, runs in groups.items():
+    no_j = []
+    for g, (label, runs) in enumerate(groups.items()):
         t = runs[0].time
-        _band(ax[i], t, [r.localization_error for r in runs], label)
-        _band(ax[i + 1], t, [np.degrees(r.bias_error) for r in runs], label)
-        _band(ax[i + 2], t[1:], [r.j_hat for r in runs], label)
-    ax[i + 2].axhline(1.0, color="tab:red", ls="--", lw=0.9)
-    for a_, name in zip(
-        ax[i:], ["localization error [m]", "bias error [deg]", r"$\hat J$"], strict=True
+        _band(ax[i], t, [r.localization_error for r in runs], label, _style(g))
+        _band(ax[i + 1], t, [np.degrees(r.bias_error) for r in runs], label, _style(g))
+        _band(ax[i + 2], t[1:], [r.j_hat for r in runs], label, _style(g))
+        if not any(np.isfinite(r.j_hat).any() for r in runs):
+            no_j.append(label)
+    ax[i + 2].axhline(1.0, color="tab:red", ls="--", lw=0.9, label="unobservability line")
+    if no_j:  # a planner that does not compute J-hat reports NaN: say so, not a bare legend
+        _note(ax[i + 2], "$\\hat J$ not finite (not computed?) for: " + ", ".join(no_j))
+    series = [
+        [r.localization_error for rs in groups.values() for r in rs],
+        [r.bias_error for rs in groups.values() for r in rs],
+        [r.j_hat for rs in groups.values() for r in rs],
+    ]
+    for a_, name, ys in zip(
+        ax[i:], ["localization error [m]", "bias error [deg]", r"$\hat J$"], series, strict=True
     ):
-        a_.set_yscale("log")
+        _save_safe_log(a_, *ys)  # not log where a panel has nothing positive to draw
         a_.set_xlabel("t [s]")
         a_.set_ylabel(name)
         a_.set_title(name)
@@ -220,20 +329,35 @@ _ITAE_UNITS = {
 }
 
 
+@_closed_on_error
 def plot_itae_bars(
     table: Mapping[str, Mapping[str, Sequence[float]]],
     keys: Sequence[str] = ("itae_localization", "itae_bias_deg", "itae_observability"),
 ) -> Figure:
-    """Fig. 15a: ITAE per algorithm (median with IQR error bars); ``table[label][key]`` lists."""
+    """Fig. 15a: ITAE per algorithm (median with IQR error bars); ``table[label][key]`` lists.
+
+    The statistics are over the finite values (None, NaN and inf are left out: a run whose
+    J-hat was not computed has no observability ITAE); a bar with none is marked "n/a".
+    """
     labels = list(table)
+    if not labels:
+        raise ValueError("table: need at least one algorithm")
     fig, ax = plt.subplots(1, len(keys), figsize=(4.4 * len(keys), 3.8), constrained_layout=True)
     for a_, key in zip(np.atleast_1d(ax), keys, strict=True):
-        vals = [np.asarray(table[lab][key], dtype=float) / 1e3 for lab in labels]
-        med = [np.median(v) for v in vals]
-        lo = [m - np.percentile(v, 25) for m, v in zip(med, vals, strict=True)]
-        hi = [np.percentile(v, 75) - m for m, v in zip(med, vals, strict=True)]
-        a_.bar(labels, med, yerr=[lo, hi], capsize=3, color="tab:blue", alpha=0.8)
+        vals, counts = [], []
+        for lab in labels:
+            v = np.array([np.nan if x is None else x for x in table[lab][key]], dtype=float)
+            vals.append(v[np.isfinite(v)] / 1e3)
+            counts.append(v.size)
+        q = np.array([np.percentile(v, [25, 50, 75]) if v.size else [0.0] * 3 for v in vals])
+        err = [q[:, 1] - q[:, 0], q[:, 2] - q[:, 1]]
+        a_.bar(labels, q[:, 1], yerr=err, capsize=3, color="tab:blue", alpha=0.8)
+        for x, (v, n) in enumerate(zip(vals, counts, strict=True)):
+            if not v.size or v.size < n:  # how many runs a bar stands for, not a silent drop
+                note = "n/a" if not v.size else f"{v.size} of {n}"
+                a_.text(x, q[x, 2], note, ha="center", va="bottom", fontsize=7)
         a_.set_title(f"{key} / 1e3")
         a_.set_ylabel(f"ITAE / 1e3 [{_ITAE_UNITS.get(key, '-')}]")
         a_.tick_params(axis="x", rotation=30)
+    fig.suptitle("median over runs, error bars: inter-quartile range", fontsize=9)
     return fig
