@@ -412,7 +412,7 @@ def test_a_second_sweep_into_the_same_folder_is_refused_and_stale_temporaries_go
     from uavobs.experiments import _sweep_lock
 
     cells = cells_for({"paper": Scenario.paper()}, {"g": PLANNERS["grid_sep"]}, [0], steps=2)
-    stale = tmp_path / f".{cells[0].key}.npz.abc123.tmp"  # left by a killed save
+    stale = tmp_path / f".{cells[0].key}.npz.abc12345.tmp"  # left by a killed save (tempfile: 8)
     stale.write_bytes(b"half")
     unrelated = tmp_path / ".notes.txt.tmp"
     unrelated.write_text("mine")
@@ -1137,3 +1137,26 @@ def test_after_a_dying_worker_the_cells_never_sent_still_run_in_parallel(tmp_pat
     assert len(load_results(napping, tmp_path / "out")) == 10
     spans = sorted(tuple(map(float, line.split())) for line in open(log))
     assert any(b[0] < a[1] for a, b in zip(spans, spans[1:], strict=False)), spans  # two at once
+
+
+def test_a_sweep_removes_only_its_cells_own_temporaries(tmp_path):
+    # review of 57cce22 (which added a removal on every stopped sweep): the sweep's match
+    # took any ".<cell file>.<anything>.tmp", a link and a file of another name included;
+    # uavobs._io's own removal takes tempfile's 8 random characters and regular files only
+    paper = {"paper": Scenario.paper()}
+    (cell,) = cells_for(paper, {"g": {"kind": "grid", "n": 3}}, [0], steps=1)
+    out = tmp_path / "out"
+    out.mkdir()
+    stem = f".{cell.key}.json."
+    ours = out / f"{stem}ab_cd123.tmp"
+    ours.write_text("cut short")
+    kept = [out / f"{stem}my-backup.tmp", out / f"{stem}abcdefghi.tmp", out / f".{cell.key}.tmp"]
+    for p in kept:
+        p.write_text("not a save's")
+    outside = tmp_path / "outside"
+    outside.write_text("someone's")
+    link = out / f"{stem}zzzzzzzz.tmp"
+    link.symlink_to(outside)
+    run_sweep([cell], out, jobs=1)
+    assert not ours.exists()
+    assert all(p.exists() for p in kept) and link.is_symlink()

@@ -255,18 +255,25 @@ def build(pop_size, tag="none", **kw):
 
 def not_an_algorithm(pop_size, **kw):
     return "an algorithm"
+
+
+def build_needs(pop_size, *, level, **kw):
+    """A builder with an option of its own that has no default."""
+    algo = NSGA2(pop_size=pop_size, **kw)
+    algo.plugin_level = level
+    return algo
 '''
 
 
-def _plugin_dist(root, entries, name="uavobs_testplugin"):
+def _plugin_dist(root, entries, name="uavobs_testplugin", version="1.2"):
     """A distribution on ``root`` (a folder for sys.path) declaring ``entries``."""
     root.mkdir(parents=True, exist_ok=True)
     (root / f"{name}.py").write_text(_PLUGIN_MODULE, encoding="utf-8")
-    info = root / f"{name}-1.2.dist-info"
+    info = root / f"{name}-{version}.dist-info"
     info.mkdir()
     dist = name.replace("_", "-")
     (info / "METADATA").write_text(
-        f"Metadata-Version: 2.1\nName: {dist}\nVersion: 1.2\n", encoding="utf-8"
+        f"Metadata-Version: 2.1\nName: {dist}\nVersion: {version}\n", encoding="utf-8"
     )
     lines = "".join(f"{k} = {v}\n" for k, v in entries.items())
     (info / "entry_points.txt").write_text(f"[uavobs.algorithms]\n{lines}", encoding="utf-8")
@@ -282,8 +289,8 @@ def plugins(tmp_path, monkeypatch):
 
     saved, saved_plugins = dict(registry.ALGORITHMS), dict(registry._PLUGINS)
 
-    def add(entries):
-        monkeypatch.syspath_prepend(str(_plugin_dist(tmp_path / "site", entries)))
+    def add(entries, name="uavobs_testplugin", site="site"):
+        monkeypatch.syspath_prepend(str(_plugin_dist(tmp_path / site, entries, name)))
         importlib.invalidate_caches()
         return registry._add_plugins()
 
@@ -294,6 +301,7 @@ def plugins(tmp_path, monkeypatch):
     registry._PLUGINS.update(saved_plugins)
     registry._parameters.cache_clear()
     sys.modules.pop("uavobs_testplugin", None)
+    sys.modules.pop("uavobs_otherplugin", None)
 
 
 def test_an_installed_plugin_is_a_registry_name_with_its_own_options(plugins):
@@ -385,3 +393,96 @@ print(sorted(r.planner["algorithm_kwargs"]["tag"] for r in runs.values()))
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "['swept', 'swept']"
+
+
+def test_a_name_two_plugins_declare_is_taken_by_neither(plugins, tmp_path, monkeypatch):
+    # review of 9a54a10: the plugin whose entry point sorted first took the name, so that
+    # installing a second distribution changed what "myalgo" ran (with a warning only)
+    first = {"myalgo": "uavobs_testplugin:build", "mine": "uavobs_testplugin:build"}
+    monkeypatch.syspath_prepend(str(_plugin_dist(tmp_path / "site1", first)))
+    with pytest.warns(RuntimeWarning) as record:
+        added = plugins({"myalgo": "uavobs_otherplugin:build"}, "uavobs_otherplugin", "site2")
+    assert added == ["mine"] and "myalgo" not in ALGORITHMS
+    said = sorted(str(w.message) for w in record)
+    assert len(said) == 2 and all("'myalgo'" in m and "also declared" in m for m in said)
+    with pytest.raises(ValueError, match="algorithm: must be one of"):
+        get_algorithm("myalgo")
+
+
+def test_a_plugin_builder_may_need_an_option_of_its_own(plugins):
+    # review of 9a54a10: the options were checked on an algorithm built without any, so a
+    # builder with a required option failed on every call (TypeError: missing 'level')
+    plugins({"needs": "uavobs_testplugin:build_needs"})
+    algo = get_algorithm("needs", pop_size=8, level=3, eliminate_duplicates=True)
+    assert algo.plugin_level == 3 and algo.pop_size == 8
+    assert algo.termination == default_termination()
+    with pytest.raises(ValueError, match="needs: unknown option.*levle"):
+        get_algorithm("needs", level=3, levle=4)
+    with pytest.raises(ValueError, match="eliminate_duplicates: must be true or false"):
+        get_algorithm("needs", level=3, eliminate_duplicates="yes")
+
+
+def test_unreadable_entry_points_leave_the_registry_importable(tmp_path, monkeypatch):
+    # review of 9a54a10: a malformed entry_points.txt of any installed distribution made
+    # importing the registry (and so the CLI, the planners, a sweep's workers) fail
+    import importlib
+
+    from uavobs.algorithms import registry
+
+    info = tmp_path / "uavobs_broken-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: uavobs-broken\nVersion: 1.0\n", encoding="utf-8"
+    )
+    (info / "entry_points.txt").write_text("[console_scripts]\nno equals sign\n", "utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    importlib.invalidate_caches()
+    saved = dict(registry.ALGORITHMS)
+    with pytest.warns(RuntimeWarning, match="algorithm plugins not read"):
+        assert registry._add_plugins() == []
+    assert registry.ALGORITHMS == saved
+
+
+def test_a_cell_naming_a_plugin_is_fingerprinted_with_the_plugin(plugins, tmp_path):
+    # review of 9a54a10: the fingerprint held the name only, so a sweep started again after
+    # the plugin was upgraded (or another distribution's took the name) reused the results
+    # of the old one as this cell's, and load_results mixed the two
+    from importlib.metadata import PathDistribution
+
+    from uavobs import Scenario
+    from uavobs.algorithms import registry
+    from uavobs.experiments import _fingerprint, _json_text, cells_for, run_sweep
+
+    plugins({"myalgo": "uavobs_testplugin:build"})
+    paper = {"paper": Scenario.paper()}
+    spec = {"kind": "pareto", "algorithm": "myalgo", "pop_size": 8, "n_iter": 1}
+    (cell,) = cells_for(paper, {"p": spec}, [0], steps=1)
+    out = tmp_path / "out"
+    run_sweep([cell], out)
+    upgraded = _plugin_dist(tmp_path / "new", {"myalgo": "uavobs_testplugin:build"}, version="1.3")
+    (ep,) = PathDistribution(upgraded / "uavobs_testplugin-1.3.dist-info").entry_points
+    registry._PLUGINS["myalgo"] = ep  # the plugins fixture restores the registry
+    (again,) = cells_for(paper, {"p": spec}, [0], steps=1)
+    assert again.fingerprint != cell.fingerprint
+    assert again.fingerprint == type(again)(*(getattr(again, f) for f in _FIELDS)).fingerprint
+    with pytest.raises(ValueError, match="computed for another scenario, planner"):
+        run_sweep([again], out)
+    # a built-in name's fingerprint is what it was before plugins (saved sweeps still match)
+    builtin = {"kind": "pareto", "algorithm": "nsga2"}
+    (c,) = cells_for(paper, {"p": builtin}, [0], steps=1)
+    sc_text = _json_text(Scenario.paper().to_dict(degrees=False))
+    assert c.fingerprint == _fingerprint(sc_text, _json_text(builtin), 0, 1)
+
+
+_FIELDS = ("scenario_name", "scenario", "planner_name", "planner", "seed", "steps")
+
+
+def test_a_plugin_sent_where_it_is_not_installed_says_so():
+    # a pickled registry entry reaching a worker (a dask one, say) without the plugin
+    import pickle
+
+    from uavobs.algorithms.registry import _Plugin
+
+    entry = pickle.loads(pickle.dumps(_Plugin("not_installed_here")))
+    with pytest.raises(ImportError, match="'not_installed_here': no installed plugin of that"):
+        entry(20)

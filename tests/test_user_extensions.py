@@ -249,6 +249,28 @@ def test_a_planner_description_must_be_a_savable_record(paper, tmp_path, descrip
         simulate(paper, Described([20.0, 0.0]), seed=0, steps=1)
 
 
+def test_a_description_of_what_the_first_plan_sets_up_is_taken_after_the_run(paper):
+    # review of bef7184: describe() was called before the first step, so a planner that
+    # records what its first plan sets up (it ran before the check) failed at once
+    class Lazy(FixedPlanner):
+        def plan(self, state):
+            self.solver = "built at the first plan"
+            return super().plan(state)
+
+        def describe(self):
+            return {"planner": "lazy", "solver": self.solver}
+
+    run = simulate(paper, Lazy([20.0, 0.0]), seed=0, steps=1)
+    assert run.planner == {"planner": "lazy", "solver": "built at the first plan"}
+
+    class Broken(FixedPlanner):
+        def describe(self):
+            return self.missing  # never describable: the error after the run, as before
+
+    with pytest.raises(AttributeError, match="missing"):
+        simulate(paper, Broken([20.0, 0.0]), seed=0, steps=1)
+
+
 def test_pareto_planner_reads_a_registry_name_as_get_algorithm_does(paper):
     # get_algorithm and the CLI took "NSGA2", the planner (and so a sweep spec) refused it
     planner = ParetoPlanner("NCMOWOA", pop_size=8, n_iter=2)

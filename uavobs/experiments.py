@@ -223,7 +223,8 @@ class Cell:
 
     @property
     def fingerprint(self) -> str:
-        """SHA-256 of what the run depends on: scenario values, planner spec, seed, steps.
+        """SHA-256 of what the run depends on: scenario values, planner spec (with the
+        installed plugin an algorithm name resolves to, `_planner_doc`), seed, steps.
 
         The key holds only names; the fingerprint, stored in the saved run, tells a cached
         result computed for a different scenario or planner under the same names. Computed
@@ -234,7 +235,7 @@ class Cell:
     def _compute_fingerprint(self) -> str:
         doc = {
             "scenario": self.scenario.to_dict(degrees=False),
-            "planner": dict(self.planner),
+            "planner": _planner_doc(self.planner),
             "seed": self.seed,
             "steps": self.steps,
         }
@@ -251,6 +252,31 @@ class Cell:
 
     def __hash__(self) -> int:
         return hash(self._identity())
+
+
+def _planner_doc(items: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
+    """The planner part of a cell's fingerprint: the spec's pairs, and for a ParetoPlanner
+    spec whose algorithm is an installed plugin's name, the plugin as the run records it
+    (`uavobs.algorithms.registry.plugin_source`: entry point, distribution, version), so
+    that a result another plugin or version computed under that name is not this cell's.
+    A spec of a built-in name has the fingerprint it had before plugins."""
+    doc = dict(items)
+    algorithm, kind = doc.get("algorithm"), doc.get("kind", "pareto")
+    if not isinstance(algorithm, str):
+        return doc
+    if isinstance(kind, type):
+        from uavobs.planners import ParetoPlanner
+
+        pareto = issubclass(kind, ParetoPlanner)
+    else:
+        pareto = isinstance(kind, str) and kind == "pareto"
+    if pareto:
+        from uavobs.algorithms.registry import plugin_source
+
+        source = plugin_source(algorithm.lower())
+        if source is not None:
+            doc["algorithm_plugin"] = source
+    return doc
 
 
 def _json_text(value: Any) -> str:
@@ -368,7 +394,7 @@ def cells_for(
         steps = _int_in("steps", steps, 1, MAX_STEPS, f"an integer in [1, {MAX_STEPS}] or None")
     # one copy and one JSON text per planner spec and per scenario, shared by their cells
     specs = {pn: _spec_copy(spec, pn) for pn, spec in planners.items()}
-    spec_texts = {pn: _json_text(dict(spec)) for pn, spec in specs.items()}
+    spec_texts = {pn: _json_text(_planner_doc(spec)) for pn, spec in specs.items()}
     cells = [
         Cell._built(sn, sc, pn, spec, seed, steps, (sc_text, spec_texts[pn]))
         for sn, sc in scenarios.items()
@@ -777,10 +803,22 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
 def _remove_stale_temporaries(out_dir: str, cells: list[Cell]) -> None:
     """Remove the hidden temporary files that a killed save of these cells left (written by
     `uavobs._io` as ".<name>.<random>.tmp"; with the folder locked none is being written)."""
+    from uavobs._io import _TEMPFILE_CHARACTERS
+
     names = {f"{c.key}{ext}" for c in cells for ext in (".json", ".npz")}
     for entry in os.scandir(out_dir):
         n = entry.name
-        if n.startswith(".") and n.endswith(".tmp") and n[1:].rsplit(".", 2)[0] in names:
+        if not (n.startswith(".") and n.endswith(".tmp")):
+            continue
+        stem, _, random = n[1:-4].rpartition(".")
+        # tempfile's 8 random characters, and a regular file (mkstemp makes no link): a
+        # link or another name under a cell's is someone else's (`uavobs._io`'s own rule)
+        if (
+            stem in names
+            and len(random) == 8
+            and set(random) <= _TEMPFILE_CHARACTERS
+            and entry.is_file(follow_symlinks=False)
+        ):
             with contextlib.suppress(OSError):
                 os.unlink(entry.path)
 

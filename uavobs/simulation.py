@@ -474,10 +474,15 @@ def json_value(obj: Any) -> Any:
 
 
 def _description(planner: Planner) -> dict[str, Any]:
-    """``planner.describe()``, checked to be what ``Run.save`` writes and ``Run.load`` reads:
-    a dict with string keys and JSON values (a TypeError naming the planner; a string or an
-    int key had been saved and then refused by ``load``, or failed in ``save``)."""
-    d = planner.describe()
+    """``planner.describe()``, checked by `_checked_description`."""
+    return _checked_description(planner, planner.describe())
+
+
+def _checked_description(planner: Planner, d: Any) -> dict[str, Any]:
+    """``d``, ``planner``'s ``describe()``, checked to be what ``Run.save`` writes and
+    ``Run.load`` reads: a dict with string keys and JSON values (a TypeError naming the
+    planner; a string or an int key had been saved and then refused by ``load``, or failed
+    in ``save``)."""
     name = type(planner).__name__
     if not isinstance(d, dict) or not all(isinstance(k, str) for k in d):
         raise TypeError(
@@ -526,7 +531,15 @@ def simulate(
     if isinstance(K, bool) or not (isinstance(K, int | np.integer) and 1 <= K <= 1_000_000):
         raise ValueError(f"steps: must be an integer in [1, 1000000], got {steps!r}")
     K = int(K)
-    _description(planner)  # a record that could not be saved or loaded fails before the run
+    # a record that could not be saved or loaded fails before the run; a describe() that
+    # raises before the first plan (one that describes what its first plan sets up) is
+    # taken after the run only, and checked then
+    try:
+        first = planner.describe()
+    except Exception:
+        pass
+    else:
+        _checked_description(planner, first)
     st = streams(int(seed))
     rng_proc = np.random.default_rng(st["process"])
     rng_meas = np.random.default_rng(st["measurement"])

@@ -161,7 +161,12 @@ class _Plugin:
         self.name = name
 
     def factory(self) -> Callable[..., Any]:
-        ep = _PLUGINS[self.name]
+        ep = _PLUGINS.get(self.name)
+        if ep is None:  # unpickled where the plugin is not installed (a remote worker)
+            raise ImportError(
+                f"algorithm {self.name!r}: no installed plugin of that name (entry-point "
+                f"group {ENTRY_POINT_GROUP!r}) in this Python environment"
+            )
         try:
             factory = ep.load()
         except Exception as exc:  # an ImportError, or whatever the plugin's import raised
@@ -192,27 +197,50 @@ class _Plugin:
 def _add_plugins() -> list[str]:
     """Add the installed plugins of `ENTRY_POINT_GROUP` to `ALGORITHMS` (once, when this
     module is imported); return the names added. A plugin whose name is not a lower-case
-    identifier, or is taken by a built-in entry, another plugin or the CLI's ``grid`` and
-    ``ipopt``, is left out with a warning naming it (a name never changes meaning with
-    what else is installed)."""
+    identifier, or is taken by a built-in entry or the CLI's ``grid`` and ``ipopt``, is left
+    out with a warning naming it, and so is a name that two plugins declare (each of them:
+    a name never changes meaning with what else is installed). Entry points that cannot be
+    read (a malformed ``entry_points.txt`` of any installed distribution) leave the
+    built-in names alone, with a warning: importing the registry never fails for them."""
     from importlib.metadata import entry_points
 
+    try:
+        found = sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: (e.name, e.value))
+    except Exception as exc:  # importlib.metadata's parse of another distribution's file
+        warnings.warn(
+            f"uavobs: algorithm plugins not read ({ENTRY_POINT_GROUP!r} entry points): "
+            f"{type(exc).__name__}: {exc}",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return []
+    claims: dict[str, list[str]] = {}
+    for ep in found:
+        if ep.value not in claims.setdefault(ep.name, []):
+            claims[ep.name].append(ep.value)
     added: list[str] = []
-    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: (e.name, e.value)):
+    warned: set[tuple[str, str]] = set()
+    for ep in found:
         name = ep.name
         if name in _PLUGINS and _PLUGINS[name].value == ep.value:
             continue  # the same plugin seen twice (one distribution on two paths)
+        others = [v for v in claims[name] if v != ep.value]
         if not re.fullmatch(r"[a-z][a-z0-9_]*", name):
             why = "is not a lower-case identifier ([a-z][a-z0-9_]*)"
         elif name in _RESERVED or (name in ALGORITHMS and name not in _PLUGINS):
             why = "is a built-in name"
         elif name in _PLUGINS:
             why = f"is also the plugin {_PLUGINS[name].value!r}"
+        elif others:  # neither wins: which one did would depend on what else is installed
+            why = f"is also declared by the plugin(s) {', '.join(map(repr, others))}"
         else:
             _PLUGINS[name] = ep
             ALGORITHMS[name] = _Plugin(name)
             added.append(name)
             continue
+        if (name, ep.value) in warned:
+            continue
+        warned.add((name, ep.value))
         warnings.warn(
             f"uavobs: algorithm plugin {name!r} ({ep.value!r}) ignored: its name {why}",
             RuntimeWarning,
@@ -261,10 +289,17 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
     check_int("pop_size", pop_size, 4)
     name = name.lower()
-    if overrides:
+    entry = ALGORITHMS[name]
+    plugin = isinstance(entry, _Plugin)
+    given = dict(overrides)
+    if overrides and not plugin:
         _check_overrides(name, overrides)
     termination = overrides.pop("termination", default_termination())
-    algo = ALGORITHMS[name](int(pop_size), **overrides)
+    algo = entry(int(pop_size), **overrides)
+    if given and plugin:
+        # a plugin's options are checked against the class its builder gave for them: a
+        # builder may need an option of its own (no default), so it cannot be built bare
+        _check_overrides(name, given, type(algo))
     # set here, not given to the constructor: pymoo's NSGA2 (and so NSGA3 and MOPSO_CD)
     # overwrite a termination given to it with their default one; ``setup`` reads this
     algo.termination = termination
@@ -276,21 +311,22 @@ _BUILDER_OPTIONS: dict[str, dict[str, Any]] = {"nsga3": {"n_obj": None, "n_ref_d
 
 
 @functools.cache
-def _parameters(name: str) -> dict[str, tuple[Any, bool]]:
+def _parameters(name: str, klass: type | None = None) -> dict[str, tuple[Any, bool]]:
     """Keyword parameter -> (default, defined by uavobs) of every ``__init__`` along the
     registry class's MRO (pymoo's ``Algorithm`` swallows unknown keywords in ``**kwargs``,
-    so a misspelt option would otherwise be ignored without a word)."""
+    so a misspelt option would otherwise be ignored without a word); ``klass``, the class
+    built (a plugin's), instead of the class ``name`` builds without options."""
     params = {k: (v, True) for k, v in _BUILDER_OPTIONS.get(name, {}).items()}
     entry = ALGORITHMS[name]
     if isinstance(entry, _Plugin):  # a plugin's builder takes options of its own too
         for i, p in enumerate(inspect.signature(entry.factory()).parameters.values()):
             if i > 0 and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY):
                 params.setdefault(p.name, (p.default, False))
-    for klass in type(entry(DEFAULT_POP_SIZE)).__mro__:
-        init = klass.__dict__.get("__init__")
-        if init is None or klass is object:
+    for base in (type(entry(DEFAULT_POP_SIZE)) if klass is None else klass).__mro__:
+        init = base.__dict__.get("__init__")
+        if init is None or base is object:
             continue
-        ours = klass.__module__.startswith("uavobs")
+        ours = base.__module__.startswith("uavobs")
         for p in inspect.signature(init).parameters.values():
             if p.name != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY):
                 params.setdefault(p.name, (p.default, ours))
@@ -298,13 +334,13 @@ def _parameters(name: str) -> dict[str, tuple[Any, bool]]:
     return params
 
 
-def _check_overrides(name: str, overrides: dict[str, Any]) -> None:
+def _check_overrides(name: str, overrides: dict[str, Any], klass: type | None = None) -> None:
     """ValueError naming an option ``name``'s constructor does not take, or a non-boolean
     value for a boolean option (``eliminate_duplicates`` may also be one of pymoo's
     duplicate-elimination objects)."""
     from pymoo.core.duplicate import DuplicateElimination
 
-    params = _parameters(name)
+    params = _parameters(name, klass)
     unknown = sorted(set(overrides) - set(params))
     if unknown:
         raise ValueError(
