@@ -1042,25 +1042,37 @@ class DyingWhenPlanner(DyingPlanner):
         super().__init__(parent)
         self.file = file
 
-    def plan(self, state):
+    def wait_in_worker(self, state) -> bool:
+        """At step 1 in a worker, wait (up to 60 s) for ``file``; whether it did."""
         if state.k == 1 and os.getpid() != self.parent:
             deadline = time.time() + 60
             while not os.path.exists(self.file) and time.time() < deadline:
                 time.sleep(0.02)
+            return True
+        return False
+
+    def plan(self, state):
+        self.wait_in_worker(state)
         return super().plan(state)
+
+
+def _saving_neighbour(tmp_path, kind):
+    """A cell whose save hangs (`SlowSavePlanner`) and one of ``kind`` (a
+    `DyingWhenPlanner`) that acts once the first is saving; and their output folder."""
+    marker = str(tmp_path / "marker")
+    paper = {"paper": Scenario.paper()}
+    spec = {"kind": "test_experiments:SlowSavePlanner", "parent": os.getpid(), "marker": marker}
+    innocent = cells_for(paper, {"slow_save": spec}, [0], steps=2)
+    spec = {"kind": f"test_experiments:{kind}", "parent": os.getpid()}
+    acting = cells_for(paper, {"acting": {**spec, "file": marker + ".saving"}}, [5], steps=3)
+    return marker, innocent, acting, tmp_path / "out"
 
 
 def test_a_dying_worker_leaves_no_temporary_of_a_neighbour_killed_while_saving(tmp_path):
     # found by review: loky SIGKILLs the whole pool; a neighbour cut short in its save
     # left hidden temporaries, and as the recovery then saved that cell, no later sweep
     # (which removes those of the cells it recomputes) ever removed them
-    marker = str(tmp_path / "marker")
-    paper = {"paper": Scenario.paper()}
-    spec = {"kind": "test_experiments:SlowSavePlanner", "parent": os.getpid(), "marker": marker}
-    innocent = cells_for(paper, {"slow_save": spec}, [0], steps=2)
-    spec = {"kind": "test_experiments:DyingWhenPlanner", "parent": os.getpid()}
-    dying = cells_for(paper, {"dying": {**spec, "file": marker + ".saving"}}, [5], steps=3)
-    out = tmp_path / "out"
+    marker, innocent, dying, out = _saving_neighbour(tmp_path, "DyingWhenPlanner")
     with pytest.raises(ExceptionGroup, match=r"^1 of 2 cells failed"):
         run_sweep([*innocent, *dying], out, jobs=2, errors="continue")
     assert os.path.exists(marker + ".saving")  # the neighbour was saving at the death
@@ -1073,10 +1085,7 @@ class RaisingWhenPlanner(DyingWhenPlanner):
     under errors="raise", on which joblib kills the pool (the saving neighbour with it)."""
 
     def plan(self, state):
-        if state.k == 1 and os.getpid() != self.parent:
-            deadline = time.time() + 60
-            while not os.path.exists(self.file) and time.time() < deadline:
-                time.sleep(0.02)
+        if self.wait_in_worker(state):
             raise RuntimeError("a cell's own error")
         return super().plan(state)
 
@@ -1088,15 +1097,9 @@ def test_a_raise_sweep_stopped_by_a_cell_error_leaves_no_temporary_of_a_killed_n
     # joblib kill the pool, and a neighbour cut short in its save left its hidden
     # temporaries in the folder (1 of 6 such sweeps of 60 cells) until a sweep into it
     # was started again
-    marker = str(tmp_path / "marker")
-    paper = {"paper": Scenario.paper()}
-    spec = {"kind": "test_experiments:SlowSavePlanner", "parent": os.getpid(), "marker": marker}
-    innocent = cells_for(paper, {"slow_save": spec}, [0], steps=2)
-    spec = {"kind": "test_experiments:RaisingWhenPlanner", "parent": os.getpid()}
-    failing = cells_for(paper, {"raising": {**spec, "file": marker + ".saving"}}, [5], steps=3)
     from uavobs.simulation import Run
 
-    out = tmp_path / "out"
+    marker, innocent, failing, out = _saving_neighbour(tmp_path, "RaisingWhenPlanner")
     with pytest.raises(RuntimeError, match="a cell's own error"):
         run_sweep([*innocent, *failing], out, jobs=2)
     assert os.path.exists(marker + ".saving")  # the neighbour was saving at the error
