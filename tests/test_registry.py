@@ -257,6 +257,23 @@ def not_an_algorithm(pop_size, **kw):
     return "an algorithm"
 
 
+def build_strict(pop_size, tag="none"):
+    """A builder that takes its own option only (no **kw)."""
+    BUILT.append(tag)
+    return NSGA2(pop_size=pop_size)
+
+
+def build_fails(pop_size, **kw):
+    """A builder whose own code fails on an option it does not know."""
+    if "bad" in kw:
+        raise KeyError("bad")
+    return NSGA2(pop_size=pop_size, **kw)
+
+
+def build_class_per_call(pop_size, **kw):
+    return type("PerCall", (NSGA2,), {})(pop_size=pop_size, **kw)
+
+
 def build_needs(pop_size, *, level, **kw):
     """A builder with an option of its own that has no default."""
     algo = NSGA2(pop_size=pop_size, **kw)
@@ -486,3 +503,47 @@ def test_a_plugin_sent_where_it_is_not_installed_says_so():
     entry = pickle.loads(pickle.dumps(_Plugin("not_installed_here")))
     with pytest.raises(ImportError, match="'not_installed_here': no installed plugin of that"):
         entry(20)
+
+
+def test_a_plugin_option_a_builder_cannot_take_is_named_before_it_runs(plugins):
+    # review of c1d236a: plugin options were checked only after building, so a builder
+    # without **options ran into Python's "build_strict() got an unexpected keyword
+    # argument" (no algorithm named, no options listed), and one whose own code failed on
+    # the option gave its bare error
+    plugins({"strict": "uavobs_testplugin:build_strict", "fails": "uavobs_testplugin:build_fails"})
+    with pytest.raises(ValueError, match=r"strict: unknown option\(s\) tagg; options are tag, ter"):
+        get_algorithm("strict", tagg="t1")
+    assert sys.modules["uavobs_testplugin"].BUILT == []  # the builder was not called with it
+    assert get_algorithm("strict", tag="t2", termination=("n_gen", 3)).termination == ("n_gen", 3)
+    with pytest.raises(KeyError) as info:
+        get_algorithm("fails", bad=1)
+    assert any("algorithm 'fails': its plugin" in n and "bad" in n for n in info.value.__notes__)
+
+
+def test_the_plugin_options_cache_is_bounded(plugins):
+    # review of c1d236a: _parameters was an unbounded functools.cache keyed on the class
+    # built, so a plugin that builds a class per call kept every class for ever
+    from uavobs.algorithms import registry
+
+    plugins({"percall": "uavobs_testplugin:build_class_per_call"})
+    registry._parameters.cache_clear()
+    for _ in range(80):
+        get_algorithm("percall", pop_size=8, eliminate_duplicates=True)
+    assert registry._parameters.cache_info().currsize <= 64
+
+
+def test_a_plugin_named_by_a_pareto_kind_of_any_form_is_in_the_fingerprint(plugins):
+    # review of c1d236a: only kind "pareto" and a ParetoPlanner class counted, so a spec
+    # with kind "uavobs.planners:ParetoPlanner" (the form for workers that import the
+    # class, as for a subclass of one's own) was fingerprinted without the plugin
+    from uavobs.experiments import _planner_doc
+    from uavobs.planners import ParetoPlanner
+
+    plugins({"myalgo": "uavobs_testplugin:build"})
+    for kind in ("pareto", ParetoPlanner, "uavobs.planners:ParetoPlanner"):
+        doc = _planner_doc((("kind", kind), ("algorithm", "myalgo")))
+        assert doc["algorithm_plugin"]["entry_point"] == "uavobs_testplugin:build", kind
+    for kind in ("grid", "uavobs.planners:GridPlanner", "no_such_module:X"):
+        assert "algorithm_plugin" not in _planner_doc((("kind", kind), ("algorithm", "myalgo")))
+    builtin = (("kind", "uavobs.planners:ParetoPlanner"), ("algorithm", "nsga2"))
+    assert _planner_doc(builtin) == dict(builtin)

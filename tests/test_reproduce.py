@@ -457,3 +457,61 @@ def test_a_figure_that_fails_is_closed():
     with pytest.raises(ValueError):
         plot_estimation(r, pcrlb=np.ones(2))  # a bound of the wrong length
     assert plt.get_fignums() == []
+
+
+def test_a_failing_figure_closes_its_own_figure_not_another_threads():
+    # review of 71c08b1: _closed_on_error closed every figure new in pyplot since the call
+    # began, so a figure another thread made meanwhile (a server drawing in threads, joblib's
+    # threading backend) was closed under it when this one failed
+    import threading
+
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from uavobs.plots import plot_estimation
+
+    r = _plot_runs(steps=3, seeds=(0,))[0]
+    mine_open, made = threading.Event(), threading.Event()
+    other = {}
+
+    class Bound:  # a PCRLB of the wrong length, read while the other thread draws
+        def __array__(self, dtype=None, copy=None):
+            mine_open.set()
+            assert made.wait(10)
+            return np.ones(2)
+
+    def draw():
+        assert mine_open.wait(10)
+        other["fig"] = plt.figure()
+        made.set()
+
+    before = plt.figure()  # the caller's own, open before the call
+    t = threading.Thread(target=draw)
+    t.start()
+    try:
+        with pytest.raises(ValueError):
+            plot_estimation(r, pcrlb=Bound())
+    finally:
+        t.join()
+    try:
+        assert plt.fignum_exists(other["fig"].number) and plt.fignum_exists(before.number)
+        assert len(plt.get_fignums()) == 2  # plot_estimation's own figure was closed
+    finally:
+        plt.close(other["fig"])
+        plt.close(before)
+
+
+def test_comparison_says_when_some_runs_of_a_group_have_no_j_hat():
+    # review of 71c08b1: the band became a nanmedian, so a run without J-hat on some steps
+    # is left out there silently (the legend says 3 runs, the median is of 2); np.median
+    # had left a gap. The note names the group and how many of its runs
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_comparison
+
+    runs = _plot_runs(seeds=(0, 1, 2))
+    part = _with(runs[2], j_hat=np.where(np.arange(runs[2].n_steps) >= 2, np.nan, 1.0))
+    fig = plot_comparison({"g": [runs[0], runs[1], part], "h": runs[:2]})
+    texts = [t.get_text() for t in fig.axes[3].texts]
+    plt.close(fig)
+    assert any("some steps" in t and "g (1 of 3 runs)" in t and "h (" not in t for t in texts)

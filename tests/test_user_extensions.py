@@ -479,3 +479,23 @@ def test_sweep_checks_a_users_planner_options(paper):
         r"of the FixedPlanner planner; options: control, ",
     ):
         cells_for({"paper": paper}, {"mine": {"kind": FixedPlanner, "colour": 1}}, [0])
+
+
+def test_a_describe_that_always_raises_fails_at_the_first_step_not_after_the_run(paper):
+    # review of c1d236a: a describe() that raised before the first plan was retried only
+    # after the whole run, so one that can never describe (a bug) cost every step of the
+    # run (a sweep cell's minutes) before its error, which did not say it was describe()'s
+    plans = []
+
+    class Broken(FixedPlanner):
+        def plan(self, state):
+            plans.append(state.k)
+            return super().plan(state)
+
+        def describe(self):
+            return self.missing
+
+    with pytest.raises(AttributeError, match="missing") as info:
+        simulate(paper, Broken([20.0, 0.0]), seed=0, steps=20)
+    assert plans == [0]
+    assert any("Broken: describe() raised before the first plan" in n for n in info.value.__notes__)

@@ -264,18 +264,19 @@ def _planner_doc(items: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
     algorithm, kind = doc.get("algorithm"), doc.get("kind", "pareto")
     if not isinstance(algorithm, str):
         return doc
-    if isinstance(kind, type):
-        from uavobs.planners import ParetoPlanner
+    from uavobs.algorithms.registry import plugin_source
 
-        pareto = issubclass(kind, ParetoPlanner)
-    else:
-        pareto = isinstance(kind, str) and kind == "pareto"
+    source = plugin_source(algorithm.lower())
+    if source is None:  # a built-in name (or none): the spec alone, no kind resolved
+        return doc
+    from uavobs.planners import ParetoPlanner
+
+    try:  # a ParetoPlanner (sub)class given as a class or as "module:Class" too
+        pareto = issubclass(_planner_class(kind), ParetoPlanner)
+    except (TypeError, ValueError, ImportError):  # not a planner kind: make_planner says so
+        pareto = False
     if pareto:
-        from uavobs.algorithms.registry import plugin_source
-
-        source = plugin_source(algorithm.lower())
-        if source is not None:
-            doc["algorithm_plugin"] = source
+        doc["algorithm_plugin"] = source
     return doc
 
 

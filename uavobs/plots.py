@@ -9,11 +9,12 @@ keeps every figure (about 0.7 MB each for Fig. 11).
 
 from __future__ import annotations
 
+import contextvars
 import functools
 import io
 import warnings
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, ParamSpec
+from typing import TYPE_CHECKING, Any, ParamSpec
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -46,19 +47,39 @@ def _style(i: int) -> dict[str, str]:
     return {"color": f"C{i % 10}", "ls": _STYLES[(i + i // 10) % len(_STYLES)]}
 
 
+# the figures made by the figure function running in this thread (or task): the ones
+# `_closed_on_error` closes when it fails
+_MADE: contextvars.ContextVar[list[Figure] | None] = contextvars.ContextVar(
+    "uavobs_plots_made", default=None
+)
+
+
+def _subplots(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
+    """``plt.subplots``, recording the figure for `_closed_on_error`."""
+    fig, axes = plt.subplots(*args, **kwargs)
+    made = _MADE.get()
+    if made is not None:
+        made.append(fig)
+    return fig, axes
+
+
 def _closed_on_error(fn: Callable[_P, Figure]) -> Callable[_P, Figure]:
     """A figure function that fails half-way closes its figure (pyplot would keep it open,
-    and a notebook would show the half-drawn figure)."""
+    and a notebook would show the half-drawn figure): the figures this call made
+    (`_subplots`), not every figure new in pyplot meanwhile (another thread's)."""
 
     @functools.wraps(fn)
     def wrapper(*args: _P.args, **kwargs: _P.kwargs) -> Figure:
-        before = set(plt.get_fignums())
+        made: list[Figure] = []
+        token = _MADE.set(made)
         try:
             return fn(*args, **kwargs)
         except BaseException:
-            for num in set(plt.get_fignums()) - before:
-                plt.close(num)
+            for fig in made:
+                plt.close(fig)
             raise
+        finally:
+            _MADE.reset(token)
 
     return wrapper
 
@@ -98,7 +119,7 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
         raise ValueError("maps: need at least one ObservabilityMap")
     # "compressed": the layout for fixed-aspect axes with a shared colorbar (constrained
     # layout left the titles and x labels of 2 or more maps outside the figure)
-    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, layout="compressed")
+    fig, axes = _subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, layout="compressed")
     im = None
     for ax, mp in zip(axes[0], maps, strict=True):
         ext = (*_cell_extent(mp.xs), *_cell_extent(mp.ys))
@@ -156,7 +177,7 @@ def _save_safe_log(ax, *ys):
 @_closed_on_error
 def plot_trajectory_and_turn_rate(run: Run) -> Figure:
     """Fig. 11: (a) UAV trajectory with the target and the estimate track, (b) turn rate."""
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
     p, e = run.positions, run.estimates
     a.plot(p[:, 0], p[:, 1], "-", lw=1.2, label="UAV trajectory")
     a.plot(*p[0], "o", color="tab:blue", label="start")
@@ -193,7 +214,7 @@ def plot_trajectory_and_turn_rate(run: Run) -> Figure:
 @_closed_on_error
 def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
     """Fig. 12: (a) estimate track, (b) localization error, (c) bias error, (d) J-hat."""
-    fig, ax = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True)
+    fig, ax = _subplots(2, 2, figsize=(11, 8), constrained_layout=True)
     e = run.estimates
     ax[0, 0].plot(e[:, 0], e[:, 1], ".-", ms=2, lw=0.7, label="estimate")
     ax[0, 0].plot(*run.scenario.target, "*", color="tab:red", ms=13, label="target")
@@ -265,7 +286,7 @@ def plot_comparison(
                 f"got {sorted({r.n_steps for r in runs})}"
             )
     ncols = 4 if with_estimates else 3
-    fig, ax = plt.subplots(1, ncols, figsize=(4.4 * ncols, 4), constrained_layout=True)
+    fig, ax = _subplots(1, ncols, figsize=(4.4 * ncols, 4), constrained_layout=True)
     i = 0
     if with_estimates:
         for g, (label, runs) in enumerate(groups.items()):
@@ -291,17 +312,22 @@ def plot_comparison(
         ax[0].set_title("(a) target estimation trajectories")
         ax[0].legend(fontsize=7)
         i = 1
-    no_j = []
+    no_j, some_j = [], []
     for g, (label, runs) in enumerate(groups.items()):
         t = runs[0].time
         _band(ax[i], t, [r.localization_error for r in runs], label, _style(g))
         _band(ax[i + 1], t, [np.degrees(r.bias_error) for r in runs], label, _style(g))
         _band(ax[i + 2], t[1:], [r.j_hat for r in runs], label, _style(g))
+        gaps = sum(not np.isfinite(r.j_hat).all() for r in runs)
         if not any(np.isfinite(r.j_hat).any() for r in runs):
             no_j.append(label)
+        elif gaps:  # the median there is of the other runs: said, not hidden
+            some_j.append(f"{label} ({gaps} of {len(runs)} runs)")
     ax[i + 2].axhline(1.0, color="tab:red", ls="--", lw=0.9, label="unobservability line")
-    if no_j:  # a planner that does not compute J-hat reports NaN: say so, not a bare legend
-        _note(ax[i + 2], "$\\hat J$ not finite (not computed?) for: " + ", ".join(no_j))
+    said = [f"for: {', '.join(no_j)}"] if no_j else []
+    said += [f"on some steps for: {', '.join(some_j)}"] if some_j else []
+    if said:  # a planner that does not compute J-hat reports NaN: say so, not a bare legend
+        _note(ax[i + 2], "$\\hat J$ not finite (not computed?) " + "; ".join(said))
     series = [
         [r.localization_error for rs in groups.values() for r in rs],
         [r.bias_error for rs in groups.values() for r in rs],
@@ -342,7 +368,7 @@ def plot_itae_bars(
     labels = list(table)
     if not labels:
         raise ValueError("table: need at least one algorithm")
-    fig, ax = plt.subplots(1, len(keys), figsize=(4.4 * len(keys), 3.8), constrained_layout=True)
+    fig, ax = _subplots(1, len(keys), figsize=(4.4 * len(keys), 3.8), constrained_layout=True)
     for a_, key in zip(np.atleast_1d(ax), keys, strict=True):
         vals, counts = [], []
         for lab in labels:

@@ -478,6 +478,20 @@ def _description(planner: Planner) -> dict[str, Any]:
     return _checked_description(planner, planner.describe())
 
 
+def _description_after_first_plan(planner: Planner) -> None:
+    """`_description` of a planner whose ``describe()`` raised before its first plan; its
+    error, if it raises again, says so (it would raise after the run too)."""
+    try:
+        d = planner.describe()
+    except Exception as exc:
+        exc.add_note(
+            f"planner {type(planner).__name__}: describe() raised before the first plan "
+            "and after it (the run record could not be written)"
+        )
+        raise
+    _checked_description(planner, d)
+
+
 def _checked_description(planner: Planner, d: Any) -> dict[str, Any]:
     """``d``, ``planner``'s ``describe()``, checked to be what ``Run.save`` writes and
     ``Run.load`` reads: a dict with string keys and JSON values (a TypeError naming the
@@ -533,13 +547,15 @@ def simulate(
     K = int(K)
     # a record that could not be saved or loaded fails before the run; a describe() that
     # raises before the first plan (one that describes what its first plan sets up) is
-    # taken after the run only, and checked then
+    # checked after that plan (not after the whole run: one that always raises fails at
+    # the first step), and taken after the run
     try:
         first = planner.describe()
     except Exception:
-        pass
+        described = False
     else:
         _checked_description(planner, first)
+        described = True
     st = streams(int(seed))
     rng_proc = np.random.default_rng(st["process"])
     rng_meas = np.random.default_rng(st["measurement"])
@@ -586,6 +602,9 @@ def simulate(
         t0 = time.perf_counter()
         plan = planner.plan(state)
         times[k] = time.perf_counter() - t0
+        if not described:
+            _description_after_first_plan(planner)
+            described = True
         u = _checked_plan(plan, scenario, k, planner)
         pos[k + 1], head[k + 1] = move(pos[k], head[k], u, scenario.dt, pstd, rng_proc)
         # one position: a float (measure_bearing's array-or-float return, narrowed)

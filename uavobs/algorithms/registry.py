@@ -294,8 +294,18 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     given = dict(overrides)
     if overrides and not plugin:
         _check_overrides(name, overrides)
+    if given and plugin:
+        _check_builder_options(name, given)  # a builder without **options: before its call
     termination = overrides.pop("termination", default_termination())
-    algo = entry(int(pop_size), **overrides)
+    try:
+        algo = entry(int(pop_size), **overrides)
+    except Exception as exc:
+        if given and plugin:  # the plugin's own error, of options checked only after it
+            exc.add_note(
+                f"algorithm {name!r}: its plugin {_PLUGINS[name].value!r} failed to build "
+                f"with the option(s) {', '.join(sorted(given))}"
+            )
+        raise
     if given and plugin:
         # a plugin's options are checked against the class its builder gave for them: a
         # builder may need an option of its own (no default), so it cannot be built bare
@@ -306,11 +316,29 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     return algo
 
 
+def _check_builder_options(name: str, overrides: dict[str, Any]) -> None:
+    """ValueError naming an option a plugin's builder cannot take, when it takes no
+    ``**options`` (its signature is all it takes: checked without running it, as the
+    built-in names' options are; one with ``**options`` is checked after building)."""
+    params = list(inspect.signature(_Plugin(name).factory()).parameters.values())[1:]
+    if any(p.kind is p.VAR_KEYWORD for p in params):
+        return
+    names = {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    names.add("termination")  # get_algorithm's own, set on the algorithm built
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(
+            f"{name}: unknown option(s) {', '.join(unknown)}; options are "
+            f"{', '.join(sorted(names))}"
+        )
+
+
 #: options the registry's own builders take besides the constructors' parameters
 _BUILDER_OPTIONS: dict[str, dict[str, Any]] = {"nsga3": {"n_obj": None, "n_ref_dirs": 50}}
 
 
-@functools.cache
+# bounded: a key holds the class built, and a plugin may build a class per call
+@functools.lru_cache(maxsize=64)
 def _parameters(name: str, klass: type | None = None) -> dict[str, tuple[Any, bool]]:
     """Keyword parameter -> (default, defined by uavobs) of every ``__init__`` along the
     registry class's MRO (pymoo's ``Algorithm`` swallows unknown keywords in ``**kwargs``,
