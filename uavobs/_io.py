@@ -114,28 +114,32 @@ _TEMPFILE_CHARACTERS = frozenset("abcdefghijklmnopqrstuvwxyz0123456789_")
 """The characters of tempfile's random names (``tempfile._RandomNameSequence``)."""
 
 
+def temporary_target(name: str) -> str | None:
+    """The file name whose temporary ``name`` is, if it has the form `atomic_write_files`
+    gives its temporaries (".<target>." + tempfile's 8 random characters + ".tmp"), else
+    None. (mkstemp makes regular files only: a caller also takes a link for someone else's.)"""
+    if not (name.startswith(".") and name.endswith(".tmp")):
+        return None
+    target, _, random = name[1:-4].rpartition(".")
+    if not target or len(random) != 8 or not set(random) <= _TEMPFILE_CHARACTERS:
+        return None
+    return target
+
+
 def _remove_stale_temporaries(path: str) -> None:
     """Remove ".<name>.<random>.tmp" files beside ``path`` (of its name) older than
     `STALE_TEMPORARY_S`: what a SIGKILL during an earlier write of it left."""
     import time
 
     folder, name = os.path.split(os.path.abspath(path))
-    prefix = f".{name}."
     cutoff = time.time() - STALE_TEMPORARY_S
     try:
         entries = list(os.scandir(folder))
     except OSError:
         return
     for entry in entries:
-        n = entry.name
-        # ".<name>." + 8 random characters (tempfile's) + ".tmp"; mkstemp makes regular
-        # files only, never a link, so a link or another name is someone else's
-        if (
-            n.startswith(prefix)
-            and n.endswith(".tmp")
-            and len(n) == len(prefix) + 12
-            and set(n[len(prefix) : -4]) <= _TEMPFILE_CHARACTERS
-        ):
+        # a link or another name is someone else's
+        if temporary_target(entry.name) == name:
             try:
                 if entry.is_file(follow_symlinks=False):
                     if entry.stat(follow_symlinks=False).st_mtime < cutoff:

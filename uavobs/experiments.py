@@ -804,22 +804,12 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
 def _remove_stale_temporaries(out_dir: str, cells: list[Cell]) -> None:
     """Remove the hidden temporary files that a killed save of these cells left (written by
     `uavobs._io` as ".<name>.<random>.tmp"; with the folder locked none is being written)."""
-    from uavobs._io import _TEMPFILE_CHARACTERS
+    from uavobs._io import temporary_target
 
     names = {f"{c.key}{ext}" for c in cells for ext in (".json", ".npz")}
     for entry in os.scandir(out_dir):
-        n = entry.name
-        if not (n.startswith(".") and n.endswith(".tmp")):
-            continue
-        stem, _, random = n[1:-4].rpartition(".")
-        # tempfile's 8 random characters, and a regular file (mkstemp makes no link): a
-        # link or another name under a cell's is someone else's (`uavobs._io`'s own rule)
-        if (
-            stem in names
-            and len(random) == 8
-            and set(random) <= _TEMPFILE_CHARACTERS
-            and entry.is_file(follow_symlinks=False)
-        ):
+        # `uavobs._io`'s own rule; a link or another name under a cell's is someone else's
+        if temporary_target(entry.name) in names and entry.is_file(follow_symlinks=False):
             with contextlib.suppress(OSError):
                 os.unlink(entry.path)
 

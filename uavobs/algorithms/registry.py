@@ -320,17 +320,26 @@ def _check_builder_options(name: str, overrides: dict[str, Any]) -> None:
     """ValueError naming an option a plugin's builder cannot take, when it takes no
     ``**options`` (its signature is all it takes: checked without running it, as the
     built-in names' options are; one with ``**options`` is checked after building)."""
-    params = list(inspect.signature(_Plugin(name).factory()).parameters.values())[1:]
-    if any(p.kind is p.VAR_KEYWORD for p in params):
+    options, takes_any = _builder_options(_Plugin(name).factory())
+    if takes_any:
         return
-    names = {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
-    names.add("termination")  # get_algorithm's own, set on the algorithm built
+    names = {*options, "termination"}  # termination: get_algorithm's own, set on the algorithm
     unknown = sorted(set(overrides) - names)
     if unknown:
         raise ValueError(
             f"{name}: unknown option(s) {', '.join(unknown)}; options are "
             f"{', '.join(sorted(names))}"
         )
+
+
+def _builder_options(factory: Callable[..., Any]) -> tuple[dict[str, Any], bool]:
+    """A plugin builder's own options, name -> default (its keyword-able parameters after
+    the population size), and whether it also takes ``**options``."""
+    params = list(inspect.signature(factory).parameters.values())[1:]
+    options = {
+        p.name: p.default for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    }
+    return options, any(p.kind is p.VAR_KEYWORD for p in params)
 
 
 #: options the registry's own builders take besides the constructors' parameters
@@ -347,9 +356,8 @@ def _parameters(name: str, klass: type | None = None) -> dict[str, tuple[Any, bo
     params = {k: (v, True) for k, v in _BUILDER_OPTIONS.get(name, {}).items()}
     entry = ALGORITHMS[name]
     if isinstance(entry, _Plugin):  # a plugin's builder takes options of its own too
-        for i, p in enumerate(inspect.signature(entry.factory()).parameters.values()):
-            if i > 0 and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY):
-                params.setdefault(p.name, (p.default, False))
+        for key, default in _builder_options(entry.factory())[0].items():
+            params.setdefault(key, (default, False))
     for base in (type(entry(DEFAULT_POP_SIZE)) if klass is None else klass).__mro__:
         init = base.__dict__.get("__init__")
         if init is None or base is object:
