@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uavobs.sensing import wrap
 
@@ -10,7 +11,7 @@ __all__ = ["barrier_constraint"]
 
 
 def barrier_constraint(
-    heading_next: np.ndarray, bearing_next: np.ndarray, turn_rate: np.ndarray, delta: float
+    heading_next: ArrayLike, bearing_next: ArrayLike, turn_rate: ArrayLike, delta: float
 ) -> np.ndarray:
     """g(u) = sin(2(theta+ - alpha+)) u2 + delta sin²(alpha+ - theta+) >= 0 (eq. 30) [I-7].
 

@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["propagate_heading", "nominal_position", "step"]
 
 
 def propagate_heading(
-    heading: float | np.ndarray, turn_rate: np.ndarray | float, dt: float
+    heading: float | np.ndarray, turn_rate: ArrayLike, dt: float
 ) -> np.ndarray | float:
     """theta_k = theta_{k-1} + u2 * dt [rad] (heading first, then position)."""
     return heading + np.asarray(turn_rate, dtype=float) * dt
 
 
 def nominal_position(
-    position: np.ndarray, heading: float, speed: np.ndarray, turn_rate: np.ndarray, dt: float
+    position: ArrayLike, heading: float, speed: ArrayLike, turn_rate: ArrayLike, dt: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Noise-free next position and heading for candidate controls (vectorised).
 
@@ -35,11 +36,11 @@ def nominal_position(
 
 
 def step(
-    position: np.ndarray,
+    position: ArrayLike,
     heading: float,
     control: np.ndarray,
     dt: float,
-    process_noise_std: np.ndarray,
+    process_noise_std: ArrayLike,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, float]:
     """Execute one control with process noise: p_{k+1} = p_k + V [cos, sin] dt + eps, eps ~ N(0, Q).

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uavobs.sensing import wrap
 
@@ -30,14 +31,14 @@ RHO2_MIN = 1e-6
 """Floor on the squared range [m²] in the Jacobian, so a UAV on the estimate gives finite H."""
 
 
-def measurement_function(x: np.ndarray, position: np.ndarray) -> np.ndarray | float:
+def measurement_function(x: np.ndarray, position: ArrayLike) -> np.ndarray | float:
     """h(x; p) = atan2(x2 - p2, x1 - p1) + x3 [rad] (not wrapped). Broadcasts over positions."""
     p = np.asarray(position, dtype=float)
     out = np.arctan2(x[1] - p[..., 1], x[0] - p[..., 0]) + x[2]
     return float(out) if np.ndim(out) == 0 else out
 
 
-def measurement_jacobian(x: np.ndarray, position: np.ndarray) -> np.ndarray:
+def measurement_jacobian(x: np.ndarray, position: ArrayLike) -> np.ndarray:
     """H = [-(x2 - p2)/rho², (x1 - p1)/rho², 1]; shape (..., 3) for positions (..., 2)."""
     p = np.asarray(position, dtype=float)
     dx = x[0] - p[..., 0]
@@ -46,7 +47,7 @@ def measurement_jacobian(x: np.ndarray, position: np.ndarray) -> np.ndarray:
     return np.stack([-dy / rho2, dx / rho2, np.ones_like(rho2)], axis=-1)
 
 
-def nees(error: np.ndarray, P: np.ndarray) -> np.ndarray | float:
+def nees(error: ArrayLike, P: np.ndarray) -> np.ndarray | float:
     """Normalised estimation error squared e^T P^-1 e; broadcasts over leading axes (a
     float, numpy's float64, for one error vector and one P).
 
@@ -78,7 +79,7 @@ def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray | float:
     return out[0] if shape == () else out.reshape(shape)
 
 
-def nis(innovation: np.ndarray | float, S: np.ndarray | float) -> np.ndarray | float:
+def nis(innovation: ArrayLike, S: ArrayLike) -> np.ndarray | float:
     """Normalised innovation squared y² / S for the scalar bearing innovation (a float,
     numpy's float64, for scalar arguments)."""
     return np.asarray(innovation, dtype=float) ** 2 / np.asarray(S, dtype=float)
@@ -140,7 +141,7 @@ def _check_updated(name: str, P: np.ndarray, R: float) -> None:
     )
 
 
-def _check_measurement(name: str, z: float, position: np.ndarray) -> tuple[float, np.ndarray]:
+def _check_measurement(name: str, z: float, position: ArrayLike) -> tuple[float, np.ndarray]:
     """Return (z, position) as a float and a (2,) array, or raise naming the bad field."""
     if np.ndim(z) != 0:
         raise ValueError(f"{name}.update: z must be one bearing [rad], got shape {np.shape(z)}")
@@ -218,7 +219,7 @@ class BiasEKF:
         """Identity transition: x stays, P grows by Qx."""
         self.P = self.P + self.Qx
 
-    def update(self, z: float, position: np.ndarray) -> tuple[float, float]:
+    def update(self, z: float, position: ArrayLike) -> tuple[float, float]:
         """Fuse a bearing ``z`` [rad] taken at ``position`` [m]; returns (innovation, S)."""
         z, position = _check_measurement(type(self).__name__, z, position)
         H = measurement_jacobian(self.x, position)
@@ -235,7 +236,7 @@ class BiasEKF:
         self.last_innovation, self.last_S = float(y), S
         return float(y), S
 
-    def step(self, z: float, position: np.ndarray) -> tuple[float, float]:
+    def step(self, z: float, position: ArrayLike) -> tuple[float, float]:
         """predict() then update(z, position)."""
         self.predict()
         return self.update(z, position)
@@ -268,7 +269,7 @@ class BiasUKF(BiasEKF):
         if not (np.isfinite(self.kappa) and self.kappa > -3.0):
             raise ValueError(f"BiasUKF: kappa must be > -3 (n + kappa > 0), got {self.kappa}")
 
-    def update(self, z: float, position: np.ndarray) -> tuple[float, float]:
+    def update(self, z: float, position: ArrayLike) -> tuple[float, float]:
         """Fuse a bearing ``z`` [rad] taken at ``position`` [m]; returns (innovation, Pzz)."""
         z, position = _check_measurement(type(self).__name__, z, position)
         x, P = self.x, self.P

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from uavobs._checks import check_bool, check_real, is_integer
@@ -210,7 +211,7 @@ def _evaluate(problem: StepProblem, X: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return out["F"], out["G"]
 
 
-def chosen_j_hat(problem: StepProblem, u: np.ndarray) -> float:
+def chosen_j_hat(problem: StepProblem, u: ArrayLike) -> float:
     """J-hat of one control with the step's common random numbers: ``problem.j_hat(u[None])``.
 
     The series there (sum_n (A_n - B_n)², no cancellation) is accurate to ~1e-12 relative
@@ -433,7 +434,7 @@ class StepModel:
             ]
         )
 
-    def evaluate(self, X: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, X: ArrayLike, params: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(F (n, 2), g (n,)) of controls X (n, 2) from the CasADi graph (g >= 0 feasible)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         with self._lock:
@@ -726,12 +727,12 @@ class GradientPlanner:
     def solve(
         self,
         model: StepModel,
-        params: np.ndarray,
+        params: ArrayLike,
         X0: np.ndarray,
-        a: np.ndarray,
-        eps: np.ndarray | None = None,
-        lam_x0: np.ndarray | None = None,
-        lam_g0: np.ndarray | None = None,
+        a: ArrayLike,
+        eps: ArrayLike | None = None,
+        lam_x0: ArrayLike | None = None,
+        lam_g0: ArrayLike | None = None,
         with_f2: bool = True,
     ) -> _Solve:
         """One IPOPT call over the copies X0 (n, 2) with weights a (n, 3), f1 <= eps (n,)."""
@@ -865,7 +866,7 @@ class GradientPlanner:
         # MOO3's f2 can span only ~1e-7 |f2| along a real front, hence the small threshold
         return ideal, np.where(span > DEGENERATE_RTOL * scale, span, scale)
 
-    def weighted_value(self, F: np.ndarray, ideal: np.ndarray, span: np.ndarray) -> np.ndarray:
+    def weighted_value(self, F: ArrayLike, ideal: ArrayLike, span: np.ndarray) -> np.ndarray:
         """sum_j w_j (f_j - f*_j) / span_j for F (n, 2)."""
         return ((np.atleast_2d(F) - ideal) / span) @ np.asarray(self.weights)
 
@@ -873,10 +874,10 @@ class GradientPlanner:
         self,
         problem: StepProblem,
         X0: np.ndarray,
-        ideal: np.ndarray,
+        ideal: ArrayLike,
         span: np.ndarray,
-        lam_x0: np.ndarray | None = None,
-        lam_g0: np.ndarray | None = None,
+        lam_x0: ArrayLike | None = None,
+        lam_g0: ArrayLike | None = None,
     ) -> _Solve:
         """One IPOPT call of the weighted scalarisation from the copies X0 (n, 2)."""
         model = self.model(problem.scenario)

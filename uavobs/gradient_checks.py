@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uavobs._checks import check_real
 from uavobs.gradient import GradientPlanner, _evaluate, _one_objective
@@ -159,7 +160,7 @@ def local_optima_rate(
     n_grid: int = 401,
     start: str = "previous",
     gap: float = 1e-3,
-    previous_controls: np.ndarray | None = None,
+    previous_controls: ArrayLike | None = None,
     weights: tuple[float, float] | None = None,
     planner: GradientPlanner | None = None,
 ) -> dict[str, Any]:

@@ -81,7 +81,7 @@ def _check_beta(beta: float) -> None:
     check_real("beta", beta, MIN_KERNEL_WIDTH)  # the kernel width [rad]
 
 
-def gaussian_kernel(s: np.ndarray, t: np.ndarray, beta: float = 1.0) -> np.ndarray:
+def gaussian_kernel(s: ArrayLike, t: ArrayLike, beta: float = 1.0) -> np.ndarray:
     """k(s, t) = exp(-(s - t)² / (2 beta²)), broadcasting."""
     d = np.asarray(s, dtype=float) - np.asarray(t, dtype=float)
     return np.exp(-(d * d) / (2.0 * beta * beta))
@@ -142,7 +142,7 @@ def _self_mean_kernel(y: np.ndarray, beta: float) -> np.ndarray:
     return out
 
 
-def mmd_biased_squared(x: np.ndarray, y: np.ndarray, beta: float = 1.0) -> np.ndarray | float:
+def mmd_biased_squared(x: ArrayLike, y: ArrayLike, beta: float = 1.0) -> np.ndarray | float:
     """MMD_b² = mean k(x,x) + mean k(y,y) - 2 mean k(x,y) (biased V-statistic, eq. 26).
 
     ``x`` has shape (m,); ``y`` (m',) or (n, m'). Clipped at 0 against rounding.
@@ -160,12 +160,12 @@ def mmd_biased_squared(x: np.ndarray, y: np.ndarray, beta: float = 1.0) -> np.nd
     return float(val[0]) if y_arr.ndim == 1 else val
 
 
-def mmd_biased(x: np.ndarray, y: np.ndarray, beta: float = 1.0) -> np.ndarray | float:
+def mmd_biased(x: ArrayLike, y: ArrayLike, beta: float = 1.0) -> np.ndarray | float:
     """MMD_b (not squared) between samples x (m,) and y (m,) or (n, m) with a Gaussian kernel."""
     return np.sqrt(mmd_biased_squared(x, y, beta))
 
 
-def j_hat(mmd_squared: np.ndarray | float, kappa: float, cap: float = J_CAP) -> np.ndarray | float:
+def j_hat(mmd_squared: ArrayLike, kappa: float, cap: float = J_CAP) -> np.ndarray | float:
     """J-hat = (kappa / MMD_b)² = kappa² / MMD_b², capped at ``cap`` where MMD_b -> 0.
 
     A NaN MMD (from a NaN input) gives NaN, not the cap.
@@ -249,12 +249,12 @@ class CompoundEyeSamples:
 
 
 def bearing_samples(
-    points: np.ndarray,
-    target: np.ndarray,
+    points: ArrayLike,
+    target: ArrayLike,
     reference_bearing: float,
     position_noise: np.ndarray,
     bearing_noise: np.ndarray,
-    process_std: np.ndarray,
+    process_std: ArrayLike,
     bearing_std: float,
     expansion: float,
 ) -> np.ndarray:
@@ -485,7 +485,7 @@ class MMDObservability:
         MT /= m
         return MT.T
 
-    def candidate_samples(self, points: np.ndarray) -> np.ndarray:
+    def candidate_samples(self, points: ArrayLike) -> np.ndarray:
         """The expanded bearing clouds y (n, m) at candidate next positions (n, 2).
 
         The same operations as ``bearing_samples`` (so the same values), done in place on
@@ -519,7 +519,7 @@ class MMDObservability:
         ang *= self.expansion
         return ang
 
-    def mmd_squared(self, points: np.ndarray) -> np.ndarray:
+    def mmd_squared(self, points: ArrayLike) -> np.ndarray:
         """MMD_b² between the origin cloud and the cloud at each candidate point (n, 2) -> (n,).
 
         Each candidate's value depends on that candidate alone, not on the others in the
@@ -575,11 +575,11 @@ class MMDObservability:
             )
         return np.maximum(out, 0.0)
 
-    def mmd(self, points: np.ndarray) -> np.ndarray:
+    def mmd(self, points: ArrayLike) -> np.ndarray:
         """MMD_b (not squared) for candidate points (n, 2)."""
         return np.sqrt(self.mmd_squared(points))
 
-    def j_hat(self, points: np.ndarray) -> np.ndarray:
+    def j_hat(self, points: ArrayLike) -> np.ndarray:
         """J-hat = (kappa / MMD_b)² for candidate points (n, 2), capped at ``cap``."""
         # mmd_squared is (n,): j_hat gives an array, never its 0-d float
         return cast(np.ndarray, j_hat(self.mmd_squared(points), self.kappa, self.cap))

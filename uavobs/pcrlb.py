@@ -82,8 +82,8 @@ def _positions_and_scenario(
 def information_matrices(
     run_or_positions: Run | ArrayLike,
     scenario: Scenario | None = None,
-    P0: np.ndarray | None = None,
-    Qx: np.ndarray | None = None,
+    P0: ArrayLike | None = None,
+    Qx: ArrayLike | None = None,
     R: float | None = None,
 ) -> np.ndarray:
     """Fisher information J_k (K + 1, 3, 3) along positions p_0..p_K (a ``Run`` or an array).

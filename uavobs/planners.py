@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.decision_making import DecisionMaking
 from pymoo.core.population import Population
@@ -173,7 +174,7 @@ def _pick(decision, F: np.ndarray) -> int:
 
 
 def feasible_front(
-    X: np.ndarray, F: np.ndarray, G: np.ndarray
+    X: np.ndarray, F: np.ndarray, G: ArrayLike
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """First front of the feasible points of (X, F, G), or the least violating point."""
     cv = np.maximum(G, 0.0).sum(axis=1)

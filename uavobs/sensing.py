@@ -8,7 +8,7 @@ from numpy.typing import ArrayLike
 __all__ = ["wrap", "bearing", "measure_bearing"]
 
 
-def wrap(angle: np.ndarray | float) -> np.ndarray | float:
+def wrap(angle: ArrayLike) -> np.ndarray | float:
     """Wrap an angle [rad] to [-pi, pi).
 
     The reference angle wrap of uavobs: the numpy models wrap angle differences with it.

@@ -74,6 +74,7 @@ from __future__ import annotations
 from typing import Any, Literal, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.duplicate import DuplicateElimination
 from pymoo.core.initialization import Initialization
@@ -119,11 +120,11 @@ def edo_coefficients(f: float, d: float) -> tuple[float, float, float]:
 def edo_exploitation(
     winners: np.ndarray,
     memoryless: np.ndarray,
-    is_winner: np.ndarray,
+    is_winner: ArrayLike,
     guide: np.ndarray,
     a: float,
     b: float,
-    phi: np.ndarray,
+    phi: ArrayLike,
 ) -> np.ndarray:
     """EDO exploitation move of every slot, shape ``(n, n_var)`` (EDO exploitation equations).
 
@@ -159,16 +160,16 @@ def edo_exploration(
 
 
 def edo_step(
-    winners: np.ndarray,
+    winners: ArrayLike,
     memoryless: np.ndarray,
-    is_winner: np.ndarray,
+    is_winner: ArrayLike,
     f: float,
     d: float,
-    alpha: np.ndarray,
-    phi: np.ndarray,
+    alpha: ArrayLike,
+    phi: ArrayLike,
     partners: np.ndarray,
-    xl: np.ndarray,
-    xu: np.ndarray,
+    xl: ArrayLike,
+    xu: ArrayLike,
 ) -> np.ndarray:
     """One EDO generation: the new solutions ``V`` of every slot, clipped to ``[xl, xu]``
     (infinite where there is no bound).

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
@@ -52,7 +53,7 @@ def _finite_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(xl, dtype=float), np.asarray(xu, dtype=float)
 
 
-def grid_bounds(F: np.ndarray, n_divisions: int) -> tuple[np.ndarray, np.ndarray]:
+def grid_bounds(F: ArrayLike, n_divisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Return (lower, width) of the adaptive hypercube grid around the objective vectors F.
 
     As in the authors' reference code (``makeHyper``): per objective j the cell width is
@@ -72,7 +73,7 @@ def grid_bounds(F: np.ndarray, n_divisions: int) -> tuple[np.ndarray, np.ndarray
 
 
 def hypercube_indices(
-    F: np.ndarray, lower: np.ndarray, width: np.ndarray, n_divisions: int
+    F: ArrayLike, lower: ArrayLike, width: np.ndarray, n_divisions: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the integer hypercube coordinates of each row of F and whether it is inside.
 
@@ -97,7 +98,7 @@ def cube_labels(idx: np.ndarray) -> np.ndarray:
 
 
 def hypercube_roulette(
-    counts: np.ndarray,
+    counts: ArrayLike,
     size: int,
     random_state: np.random.Generator,
     x: float = HYPERCUBE_FITNESS_X,
@@ -116,7 +117,7 @@ def hypercube_roulette(
 
 
 def select_leaders(
-    labels: np.ndarray,
+    labels: ArrayLike,
     size: int,
     random_state: np.random.Generator,
     x: float = HYPERCUBE_FITNESS_X,
@@ -137,7 +138,7 @@ def select_leaders(
 
 
 def truncate_by_density(
-    labels: np.ndarray, max_size: int, random_state: np.random.Generator
+    labels: ArrayLike, max_size: int, random_state: np.random.Generator
 ) -> np.ndarray:
     """Return a boolean mask keeping ``max_size`` members, removing from the most crowded cubes.
 
@@ -187,7 +188,7 @@ def _defined(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
     return np.all(np.isfinite(F), axis=1) & ~np.isnan(CV)
 
 
-def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_cv") -> np.ndarray:
+def feasible_first_front(F: ArrayLike, CV: ArrayLike, infeasible: str = "min_cv") -> np.ndarray:
     """Return the indices of the repository a candidate set (F, CV) yields, feasibility first.
 
     If any candidate is feasible (CV ≤ 0): the non-dominated feasible ones — a feasible
@@ -233,9 +234,9 @@ def feasible_first_front(F: np.ndarray, CV: np.ndarray, infeasible: str = "min_c
 
 def pbest_replace(
     F_new: np.ndarray,
-    CV_new: np.ndarray,
+    CV_new: ArrayLike,
     F_pbest: np.ndarray,
-    CV_pbest: np.ndarray,
+    CV_pbest: ArrayLike,
     random_state: np.random.Generator,
 ) -> np.ndarray:
     """Return a mask of particles whose personal best becomes the new position (paper, 7f).
@@ -296,7 +297,7 @@ def mutation_probability(t: int, n_iter: int, mutation_rate: float) -> float:
 
 
 def mopso_mutation(
-    X: np.ndarray,
+    X: ArrayLike,
     xl: np.ndarray,
     xu: np.ndarray,
     t: int,

@@ -26,6 +26,7 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.callback import Callback
 from pymoo.core.duplicate import DuplicateElimination
@@ -99,8 +100,8 @@ def woa_step(
     l: np.ndarray,
     rand_idx: np.ndarray,
     q: float,
-    xl: np.ndarray | None,
-    xu: np.ndarray | None,
+    xl: ArrayLike | None,
+    xu: ArrayLike | None,
 ) -> np.ndarray:
     """Move all whales by one WOA update (paper eq. 33, SPEC §6), vectorised, in X's units.
 
@@ -274,7 +275,7 @@ def distinct_rows(X: np.ndarray) -> np.ndarray:
     return np.sort(order[first])
 
 
-def optimum_rows(opt: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+def optimum_rows(opt: ArrayLike, X: np.ndarray, F: np.ndarray) -> np.ndarray:
     """The optimum reported to the user: ``opt`` (indices of the first front) with each
     distinct decision vector once, in order of first occurrence; with one objective, the
     single best one (the first minimum), as pymoo's ``filter_optimum`` gives.
@@ -282,12 +283,12 @@ def optimum_rows(opt: np.ndarray, X: np.ndarray, F: np.ndarray) -> np.ndarray:
     The archive itself keeps its copies (the paper's NCESS does); only ``opt`` is
     thinned, so ``res.X`` and ``res.F`` list each solution once, as NSGA-II's do.
     """
-    opt = np.asarray(opt, dtype=np.int64)
-    if len(opt) > 1:
-        opt = opt[distinct_rows(X[opt])]
-    if F.shape[1] == 1 and len(opt) > 1:
-        opt = opt[[int(np.argmin(F[opt, 0]))]]
-    return opt
+    idx = np.asarray(opt, dtype=np.int64)
+    if len(idx) > 1:
+        idx = idx[distinct_rows(X[idx])]
+    if F.shape[1] == 1 and len(idx) > 1:
+        idx = idx[[int(np.argmin(F[idx, 0]))]]
+    return idx
 
 
 def distinct_first(
@@ -375,7 +376,7 @@ def ncess(
 def archive_rank(
     X: np.ndarray,
     F: np.ndarray,
-    cv: np.ndarray,
+    cv: ArrayLike,
     feasible: np.ndarray,
     nds: NonDominatedSorting,
     crowding: Any,

@@ -6,6 +6,7 @@ import copy
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pymoo.core.problem import Problem
 
 from uavobs._checks import check_int, check_real
@@ -57,7 +58,7 @@ def safe_distance_objective(
 
 
 def separation_objective(
-    bearing_next: np.ndarray, bearing_now: float, cap: float = SEPARATION_CAP
+    bearing_next: ArrayLike, bearing_now: float, cap: float = SEPARATION_CAP
 ) -> np.ndarray:
     """MOO2: J = 1 / sigma², sigma = wrap(alpha+ - alpha) (eq. 16), capped at ``cap``."""
     s2 = wrap(np.asarray(bearing_next) - bearing_now) ** 2
@@ -65,7 +66,7 @@ def separation_objective(
 
 
 def fisher_objective(
-    p_next: np.ndarray,
+    p_next: ArrayLike,
     target_estimate: np.ndarray,
     bias_estimate: float,
     covariance: np.ndarray,
@@ -109,9 +110,9 @@ class StepProblem(Problem):
     def __init__(
         self,
         scenario: Scenario,
-        position: np.ndarray,
+        position: ArrayLike,
         heading: float,
-        target_estimate: np.ndarray,
+        target_estimate: ArrayLike,
         covariance: np.ndarray | None = None,
         objective: str = "mmd",
         seed: int | np.random.SeedSequence | np.random.Generator | None = 0,
@@ -240,7 +241,7 @@ class StepProblem(Problem):
             )
         return self._observability
 
-    def next_state(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def next_state(self, X: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Nominal next positions (n, 2) and headings (n,) of candidate controls X (n, 2)."""
         X = np.atleast_2d(X)
         return nominal_position(self.position, self.heading, X[:, 0], X[:, 1], self.scenario.dt)
@@ -265,7 +266,7 @@ class StepProblem(Problem):
         out["F"] = np.column_stack([f1, f2])
         out["G"] = -g[:, None]
 
-    def j_hat(self, X: np.ndarray) -> np.ndarray:
+    def j_hat(self, X: ArrayLike) -> np.ndarray:
         """J-hat of candidate controls, whatever the objective (for MOO2/MOO3 diagnostics)."""
         p_next, _ = self.next_state(X)
         return self.observability.j_hat(p_next)
