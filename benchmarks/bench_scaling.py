@@ -1,4 +1,4 @@
-"""Cost growth of one closed-loop step against m (samples per cloud) and against N·Tp.
+"""Cost growth of one closed-loop step against m (samples per cloud) and against N (Tp + 1).
 
 Step problems are taken at 7 points of the paper loop (seed 0, steps 0, 50, ..., 299) and
 re-posed with m = 25, 50, 100, 200, 400 compound-eye samples. For each m (medians over the
@@ -67,7 +67,7 @@ def states(scenario: Scenario):
 
 
 def run(repeats: int = 3, plot: bool = True) -> dict:
-    """Measure the growth against m and against N·Tp; return lines and the table rows."""
+    """Measure the growth against m and against N (Tp + 1); return lines and the table rows."""
     base = states(Scenario.paper())
     rng = np.random.default_rng(0)
     sc0 = Scenario.paper()
@@ -170,7 +170,7 @@ def run(repeats: int = 3, plot: bool = True) -> dict:
 
 
 def _plot(rows_m, rows_n) -> Path:
-    """The two panels (against m, log-log; against N·Tp) as results/scaling.png."""
+    """The two panels (against m, log-log; against N (Tp + 1)) as results/scaling.png."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -205,7 +205,7 @@ def _plot(rows_m, rows_n) -> Path:
         b.annotate(f"N={r['N']}, Tp={r['Tp']}", (r["evals"], r["step_ms"]), fontsize=7)
     b.set_xlabel("evaluations per step, N (Tp + 1)")
     b.set_ylabel("ms per step")
-    b.set_title("cost against N·Tp")
+    b.set_title("cost against N (Tp + 1)")
     b.legend(fontsize=8)
     b.grid(True, alpha=0.3)
     fig.tight_layout()

@@ -8,7 +8,7 @@ Runs, in one process (the sweep's workers aside), each with medians of several r
 3. ``bench_loop``  the full paper loop (<= 15 s; stretch 8 s), its pymoo-engine baseline,
    the profile breakdown and the two-thread experiment;
 4. ``bench_sweep``  ``run_sweep`` on 8 runs, 2 workers against 1 (>= 1.7x);
-5. ``bench_scaling``  cost against m and against N·Tp (table and plot; informational).
+5. ``bench_scaling``  cost against m and against N (Tp + 1) (table and plot; informational).
 
 Writes ``benchmarks/results/bench.md`` (machine, versions, command, every figure) and each
 benchmark's own ``results/*.txt`` (and ``scaling.png``). Exit status 1 if a requirement of
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         ),
         "loop": (bench_loop, "loop.txt", "3. Full paper loop, profile, both cores"),
         "sweep": (bench_sweep, "sweep.txt", "4. Sweeps: 2 workers against 1"),
-        "scaling": (bench_scaling, "scaling.txt", "5. Cost growth against m and N·Tp"),
+        "scaling": (bench_scaling, "scaling.txt", "5. Cost growth against m and N (Tp + 1)"),
     }
     results, sections, t_start = {}, [], time.perf_counter()
     for name in only:
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     for title, res in sections:
         md += [f"## {title}", "", f"({res['seconds']:.0f} s)", "", "```", *res["lines"], "```", ""]
         if "rows_m" in res:
-            md += ["![cost against m and N·Tp](scaling.png)", ""]
+            md += ["![cost against m and N (Tp + 1)](scaling.png)", ""]
     summary = "all requirements met" if not failed else f"FAILED: {', '.join(failed)}"
     md.append(summary)
     print(f"\n{summary} (total {total:.0f} s)")
