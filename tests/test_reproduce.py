@@ -307,6 +307,29 @@ def test_map_cells_are_centred_on_their_grid_points():
     np.testing.assert_allclose(ext, [-5.0, 35.0, -5.0, 35.0])
 
 
+def test_map_colorbar_is_washed_out_where_the_cells_are():
+    # found by review: cells at or above J-hat = 1 are drawn under a white veil, but the
+    # colorbar showed 1-5 in full colour, a range no cell of the map ever showed
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgba
+
+    from uavobs.plots import plot_observability_maps
+
+    fig = plot_observability_maps([_map()])
+    cax = fig.axes[-1]
+    veils = [p for p in cax.patches if p.get_facecolor()[:3] == (1.0, 1.0, 1.0)]
+    ys = [(p.get_y(), p.get_y() + p.get_height()) for p in veils]
+    over = fig.axes[0].images[0].get_cmap().get_over()
+    plt.close(fig)
+    assert len(veils) == 1 and veils[0].get_alpha() == 0.85
+    np.testing.assert_allclose(ys[0], (1.0, 5.0))
+    top = np.asarray(to_rgba(plt.get_cmap("viridis")(1.0)))
+    np.testing.assert_allclose(over, 0.15 * top + 0.85)
+    fig = plot_observability_maps([_map()], vmax=1.0)  # nothing above 1 on the bar: no veil
+    assert not [p for p in fig.axes[-1].patches if p.get_facecolor()[:3] == (1.0, 1.0, 1.0)]
+    plt.close(fig)
+
+
 def test_several_maps_keep_their_titles_and_labels_inside_the_figure():
     # found by review: with 2 or more maps, constrained layout put the titles above and
     # the x labels below the figure's edge (cut off in the PNG of `uavobs map`)
@@ -443,6 +466,25 @@ def test_one_step_series_are_drawn_with_a_marker():
     for f in figs:
         plt.close(f)
     assert markers == ["o", "o", "o"]
+
+
+def test_points_between_gaps_get_markers_and_only_they():
+    # found by review: a series of finite values separated by NaN (a planner that reports
+    # J-hat on some steps only) drew nothing, as only a one-point series got a marker
+    from uavobs.plots import _marker
+
+    assert _marker([1.0, 2.0, 3.0]) == {}
+    assert _marker([np.nan, np.nan]) == {}
+    assert _marker([5.0]) == {"marker": "o", "markevery": [0]}
+    y = [1.0, np.nan, 2.0, 3.0, np.nan, 4.0, np.inf, 5.0]
+    assert _marker(y) == {"marker": "o", "markevery": [0, 5, 7]}
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    (line,) = ax.plot(np.arange(len(y)), y, **_marker(y))
+    fig.canvas.draw()
+    assert line.get_marker() == "o" and list(line.get_markevery()) == [0, 5, 7]
+    plt.close(fig)
 
 
 def test_a_figure_that_fails_is_closed():

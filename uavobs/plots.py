@@ -84,9 +84,15 @@ def _closed_on_error(fn: Callable[_P, Figure]) -> Callable[_P, Figure]:
     return wrapper
 
 
-def _marker(y) -> dict[str, str]:
-    """A marker for a series of one finite point (a line alone draws nothing of it)."""
-    return {"marker": "o"} if np.isfinite(np.asarray(y, dtype=float)).sum() == 1 else {}
+def _marker(y) -> dict[str, Any]:
+    """Markers on a series' isolated finite points, those with no finite neighbour (a line
+    alone draws nothing of them: a one-step run, or values separated by NaN); none else."""
+    ok = np.isfinite(np.asarray(y, dtype=float).ravel())
+    alone = ok.copy()
+    alone[1:] &= ~ok[:-1]
+    alone[:-1] &= ~ok[1:]
+    idx = np.flatnonzero(alone)
+    return {"marker": "o", "markevery": idx.tolist()} if idx.size else {}
 
 
 def _note(ax, text: str) -> None:
@@ -121,13 +127,18 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
     # layout left the titles and x labels of 2 or more maps outside the figure)
     fig, axes = _subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, layout="compressed")
     im = None
+    cmap = plt.get_cmap("viridis")
+    if vmax > 1.0:
+        # the colorbar's arrow (above vmax: unobservable) as the cells show it, washed out
+        top = np.asarray(cmap(1.0))
+        cmap = cmap.with_extremes(over=0.15 * top + 0.85 * np.ones(4))
     for ax, mp in zip(axes[0], maps, strict=True):
         ext = (*_cell_extent(mp.xs), *_cell_extent(mp.ys))
         im = ax.imshow(
             np.minimum(mp.J, vmax),
             origin="lower",
             extent=ext,
-            cmap="viridis",
+            cmap=cmap,
             vmin=0.0,
             vmax=vmax,
             aspect="equal",
@@ -155,13 +166,16 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
         ax.set_ylabel("y [m]")
         ax.legend(loc="lower right", fontsize=7)
     assert im is not None  # n >= 1 maps, so the loop ran
-    fig.colorbar(
+    cb = fig.colorbar(
         im,
         ax=axes[0].tolist(),
         shrink=0.85,
         extend="max",  # values above vmax are drawn at vmax
         label=r"$\hat J = (\kappa/\mathrm{MMD}_b)^2$ (white: $\hat J \geq 1$)",
     )
+    if vmax > 1.0:
+        # the colorbar as the cells show it: washed out at and above 1, like the cells
+        cb.ax.axhspan(1.0, vmax, color="white", alpha=0.85, lw=0)
     return fig
 
 
