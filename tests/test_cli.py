@@ -210,6 +210,19 @@ def test_simulate_with_the_unscented_filter(tmp_path, capsys):
     assert not (out / "run_moo1_grid_seed0.json").exists()
 
 
+def test_simulate_with_the_sqp_gradient_planner(tmp_path, capsys):
+    out = tmp_path / "sim"
+    argv = ["simulate", "--algorithm", "SQP", "--model", "moo2", "--steps", "3", "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 0
+    from uavobs.simulation import Run
+
+    run = Run.load(out / "run_moo2_sqp_seed0")
+    assert run.planner["planner"] == "gradient" and run.planner["solver"] == "sqp"
+    assert run.n_steps == 3 and run.feasible.all()
+    assert main(["simulate", "--algorithm", "newton", "--steps", "1"]) == 2
+    assert "grid, ipopt, sqp, got 'newton'" in capsys.readouterr().err
+
+
 def test_runs_sharing_an_output_folder_keep_their_own_figures(tmp_path, capsys):
     out = tmp_path / "sim"
     argv = ["simulate", "--algorithm", "grid", "--steps", "2", "--out", str(out), "--quiet"]

@@ -389,6 +389,7 @@ def test_payoff_skips_the_iterates_of_a_failed_call(short_run):
         ({"ipopt_options": [1]}, r"ipopt_options: must be a dict"),
         ({"ipopt_options": {"bogus_option": 1}}, r"ipopt_options: .*No such IPOPT option: bogus"),
         ({"ipopt_options": {"mu_init": -1.0}}, r'ipopt_options: .*"-1" is not a valid setting'),
+        ({"solver": "newton"}, r"solver: must be one of ipopt, sqp, got 'newton'"),
     ],
 )
 def test_gradient_planner_checks_its_settings_up_front(kwargs, message, capfd):
@@ -567,3 +568,68 @@ def test_a_copy_of_a_planner_has_its_own_warm_starts_and_stats():
     assert gp.stats == twin.stats and gp.stats["steps"] == 3
     a, b = gp.plan(run.state(3)), twin.plan(run.state(3))
     np.testing.assert_array_equal(a.control, b.control)
+
+
+@pytest.mark.parametrize(
+    "objective, steps", [("separation", [0, 1, 10, 30, 59]), ("fisher", [0, 30, 59])]
+)
+def test_sqp_solver_reaches_the_grids_optimum_and_retries_with_ipopt(
+    short_run, objective, steps, capfd
+):
+    # solver="sqp": SQP first, IPOPT again where it does not succeed (MOO3: most steps)
+    planner = GradientPlanner(objective, solver="sqp")
+    assert planner.describe()["solver"] == "sqp"
+    retries = 0
+    for st in states_from_run(short_run, steps):
+        plan = planner.plan(st)
+        u = plan.control
+        problem = st.problem(objective)
+        F, g = _numpy_FG(problem, u[None, :])
+        assert g[0] >= 0.0 and plan.feasible and plan.info["solver_failures"] == 0
+        ideal, span = planner.normalisation(plan.info["payoff_F"])
+        Fg, gg = _numpy_FG(problem, control_grid(SC, 41))
+        J_grid = planner.weighted_value(Fg[gg >= 0], ideal, span).min()
+        J = planner.weighted_value(F, ideal, span)[0]
+        assert J <= J_grid + 1e-6 * max(1.0, abs(J_grid))
+        retries += plan.info["sqp_retries"]
+        assert plan.info["sqp_retries"] in (0, 1)  # one call per weighted step, retried once
+    assert planner.stats["sqp_retries"] == retries
+    assert planner.stats["solves"] == len(steps)
+    assert capfd.readouterr().out == ""  # SQP and qrqp print nothing
+    if objective == "fisher":
+        assert retries >= 1  # the retry path was taken (most MOO3 SQP calls fail)
+
+
+def test_a_failed_sqp_call_is_solved_again_by_ipopt(short_run):
+    st = states_from_run(short_run, [30])[0]
+    ref = GradientPlanner("moo2", warm_start=False).plan(st)
+    planner = GradientPlanner("moo2", warm_start=False, solver="sqp")
+    planner.model(SC).sqp_options["max_iter"] = 1  # SQP stops after one iteration: a failure
+    plan = planner.plan(st)
+    assert plan.info["sqp_retries"] == 1 and plan.info["solver_failures"] == 0
+    assert plan.info["statuses"] == ["Solve_Succeeded"]  # IPOPT's, after SQP's failure
+    assert plan.info["iterations"][0] == ref.info["iterations"][0] + 1  # SQP's 1 added
+    np.testing.assert_array_equal(plan.control, ref.control)  # IPOPT's from the same starts
+    # both fail (max_iter=1 for IPOPT too): a counted failure, recovered as IPOPT's is
+    both = GradientPlanner("moo2", warm_start=False, solver="sqp", max_iter=1).plan(st)
+    assert both.info["sqp_retries"] == 1 and both.info["solver_failures"] == 1
+    assert both.info["statuses"] == ["Maximum_Iterations_Exceeded"] and both.feasible
+
+
+def test_the_sqp_planner_pickles_and_an_older_pickle_means_ipopt(short_run):
+    st = states_from_run(short_run, [10])[0]
+    planner = GradientPlanner("moo2", warm_start=False, solver="sqp")
+    u = planner.plan(st).control
+    clone = pickle.loads(pickle.dumps(planner))
+    assert clone.solver == "sqp" and clone.stats == planner.stats
+    np.testing.assert_array_equal(clone.plan(st).control, u)
+    # a planner pickled before `solver` existed: no solver attribute, no sqp_retries stat
+    old = GradientPlanner("moo2", warm_start=False)
+    state = old.__getstate__()
+    del state["solver"]
+    del state["stats"]["sqp_retries"]
+    revived = GradientPlanner.__new__(GradientPlanner)
+    revived.__setstate__(state)
+    assert revived.solver == "ipopt" and revived.describe()["solver"] == "ipopt"
+    revived.plan(st)
+    assert revived.stats["sqp_retries"] == 0 and revived.stats["steps"] == 1

@@ -125,8 +125,9 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--algorithm",
         default="ncmowoa",
-        help="ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd, grid, ipopt, or the name of an "
-        "installed algorithm plugin (entry-point group uavobs.algorithms)",
+        help="ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd, grid, ipopt, sqp (the gradient "
+        "planner with CasADi's SQP first, IPOPT where it fails), or the name of an installed "
+        "algorithm plugin (entry-point group uavobs.algorithms)",
     )
     s.add_argument("--seed", default="0", help="master seed (int >= 0)")
     s.add_argument(
@@ -286,13 +287,13 @@ def _planner(model: str, algorithm: str):
     algorithm = algorithm.lower()
     if algorithm == "grid":
         return GridPlanner(objective=model, n=61)
-    if algorithm == "ipopt":
+    if algorithm in ("ipopt", "sqp"):
         from uavobs.planners import GradientPlanner
 
-        return GradientPlanner(objective=model)
+        return GradientPlanner(objective=model, solver=algorithm)
     if algorithm not in ALGORITHMS:
         raise UsageError(
-            f"--algorithm: must be one of {', '.join([*ALGORITHMS, 'grid', 'ipopt'])}"
+            f"--algorithm: must be one of {', '.join([*ALGORITHMS, 'grid', 'ipopt', 'sqp'])}"
             f", got {algorithm!r}"
         )
     return ParetoPlanner(algorithm=algorithm, objective=model)

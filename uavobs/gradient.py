@@ -93,6 +93,25 @@ def __getattr__(name: str) -> Any:
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 """IPOPT return statuses counted as a success; every other status is a solver failure."""
 
+SOLVERS = ("ipopt", "sqp")
+"""`GradientPlanner`'s ``solver`` values: IPOPT alone, or CasADi's SQP first (`SQP_OPTIONS`)
+with IPOPT from the same starts wherever the SQP call does not return "Solve_Succeeded"."""
+
+SQP_OPTIONS: dict[str, Any] = {
+    "qpsol": "qrqp",
+    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+    "print_time": False,
+    "print_iteration": False,
+    "print_header": False,
+    "print_status": False,
+    "error_on_fail": False,
+}
+"""CasADi ``sqpmethod`` options of ``solver="sqp"`` (silent, failures returned): its own
+active-set QP solver qrqp (built into CasADi's wheels), no convexification (sqpmethod's
+default; the convexified variants hit the iteration limit on most MOO2 steps and still
+reached worse optima: ``python benchmarks/casadi_solvers.py``); the planner adds its
+``max_iter`` and ``tol`` (as ``tol_pr`` and ``tol_du``)."""
+
 DEGENERATE_RTOL = 1e-8
 """A payoff-table range below DEGENERATE_RTOL max(1, |f*|) counts as a one-point front."""
 
@@ -249,6 +268,7 @@ class StepModel:
         objective: str = "separation",
         ipopt_options: dict[str, Any] | None = None,
         separation_cap: float = SEPARATION_CAP,
+        sqp_options: dict[str, Any] | None = None,
         j_cap: float = J_CAP,
         series_tol: float = SERIES_TOL,
         p_max: int = SERIES_P_MAX,
@@ -274,7 +294,8 @@ class StepModel:
             self.n_extra = 0
         self.n_param = self.N_BASE + self.n_extra
         self.ipopt_options = dict(ipopt_options or {})
-        self._solvers: dict[tuple[int, bool], Any] = {}  # by (n, with_f2)
+        self.sqp_options = dict(sqp_options or {})
+        self._solvers: dict[tuple[int, bool, str], Any] = {}  # by (n, with_f2, method)
         # one CasADi solver called from two threads at once corrupts the heap: its calls
         # (and the evaluations of the graph) take turns
         self._lock = threading.Lock()
@@ -446,21 +467,24 @@ class StepModel:
         )
 
     # -------------------------------------------------------------- solver
-    def solver(self, n: int, with_f2: bool = True) -> casadi.Function:
+    def solver(self, n: int, with_f2: bool = True, method: str = "ipopt") -> casadi.Function:
         """IPOPT over n copies of u: min sum_c a1_c f1_c + a2_c f2_c + a3_c f2_log_c.
 
         Variables: u_1..u_n (2n); parameters: the step's (n_param) then (a1, a2, a3) per
         copy; constraints: g_c >= G_MARGIN (n rows), then f1_c <= eps_c (n rows, bounds
         given per call). ``with_f2=False`` leaves f2 out of the graph (min f1 only, always
-        with the exact Hessian). Built once per (n, with_f2) and cached.
+        with the exact Hessian). ``method="sqpmethod"``: the same NLP for CasADi's SQP, with
+        `SQP_OPTIONS` and then ``sqp_options``. Built once per (n, with_f2, method), cached.
         """
-        key = (n, bool(with_f2))
+        if method not in ("ipopt", "sqpmethod"):
+            raise ValueError(f"method: must be 'ipopt' or 'sqpmethod', got {method!r}")
+        key = (n, bool(with_f2), method)
         with self._lock:
             if key not in self._solvers:
-                self._solvers[key] = self._build_solver(n, bool(with_f2))
+                self._solvers[key] = self._build_solver(n, bool(with_f2), method)
             return self._solvers[key]
 
-    def _build_solver(self, n: int, with_f2: bool) -> casadi.Function:
+    def _build_solver(self, n: int, with_f2: bool, method: str = "ipopt") -> casadi.Function:
         ca = _casadi()
         U = self._sym.sym("U", 2 * n)
         P = self._sym.sym("P", self.n_param + 3 * n)
@@ -478,15 +502,18 @@ class StepModel:
                 obj = obj + a[0] * f1
             gs.append(g)
             f1s.append(f1)
+        nlp = {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)}
+        if method == "sqpmethod":
+            opts = {**SQP_OPTIONS, **self.sqp_options}
+            if not with_f2:
+                opts["hessian_approximation"] = "exact"
+            return ca.nlpsol(
+                f"step_sqp_{self.objective}_{n}_{int(with_f2)}", "sqpmethod", nlp, opts
+            )
         opts = _nlpsol_options(self.ipopt_options)
         if not with_f2:
             opts["ipopt.hessian_approximation"] = "exact"
-        S = _nlpsol(
-            f"step_{self.objective}_{n}_{int(with_f2)}",
-            {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)},
-            opts,
-        )
-        return S
+        return _nlpsol(f"step_{self.objective}_{n}_{int(with_f2)}", nlp, opts)
 
     def __getstate__(self) -> dict[str, Any]:
         # CasADi objects are rebuilt on unpickling; the model is fully defined by these
@@ -495,6 +522,7 @@ class StepModel:
             "objective": self.objective,
             "ipopt_options": self.ipopt_options,
             "separation_cap": self.separation_cap,
+            "sqp_options": self.sqp_options,
             "j_cap": self.j_cap,
             "series_tol": self.series_tol,
             "p_max": self.p_max,
@@ -516,6 +544,7 @@ class _Solve:
     iterations: int
     n_evals: int
     time: float
+    sqp_retried: bool = False  # solver="sqp": SQP did not succeed, so IPOPT solved it again
 
 
 # ---------------------------------------------------------------------------------- planner
@@ -553,6 +582,17 @@ class GradientPlanner:
     the default). All copies go into one IPOPT call (separable objective, block-diagonal
     KKT system).
 
+    ``solver="sqp"``: each NLP call goes first to CasADi's SQP (``sqpmethod`` with its active-set QP
+    solver qrqp, `SQP_OPTIONS`, the exact Hessian or, where IPOPT uses it, L-BFGS; the same
+    ``max_iter`` and ``tol``), and again to IPOPT, from the same starts, when SQP does not
+    return "Solve_Succeeded" (``Plan.info["sqp_retries"]``; the time is both calls'). It pays
+    off on MOO2: over the 300-step paper loop's step problems, SQP is ~9x cheaper per call than
+    IPOPT (~3x per loop step), retries 12 of 300, and its best copy is never worse than a 201 x
+    201 grid's best by more than 2e-5 in the weighted value (``python
+    benchmarks/casadi_solvers.py``). On MOO3 most SQP calls fail (and are solved again), on MOO1
+    (L-BFGS) it is slower: use it for MOO2. Its controls are other optima or the same ones to
+    its tolerance, so the runs differ from IPOPT's.
+
     Every IPOPT call whose status is not in ``SUCCESS_STATUSES`` counts as a failure and
     is recovered from. ``weighted``: the best feasible point (in the weighted objective)
     among every copy's final iterate, the payoff minimisers and a ``fallback_grid`` x
@@ -582,8 +622,11 @@ class GradientPlanner:
         normalization: str = "grid",
         norm_grid: int = 11,
         ipopt_options: dict[str, Any] | None = None,
+        solver: str = "ipopt",
     ) -> None:
         objective = resolve_objective(objective)
+        if solver not in SOLVERS:
+            raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {solver!r}")
         if method not in ("weighted", "epsilon"):
             raise ValueError(f"method: must be 'weighted' or 'epsilon', got {method!r}")
         if isinstance(starts, np.ndarray) and starts.ndim == 1:
@@ -646,9 +689,10 @@ class GradientPlanner:
         self.normalization = normalization
         self.norm_grid = int(norm_grid)
         self.ipopt_options = dict(ipopt_options or {})
+        self.solver = solver
         self._model: StepModel | None = None
         self._warm: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self.stats = {"steps": 0, "solves": 0, "failures": 0, "fallbacks": 0}
+        self.stats = {"steps": 0, "solves": 0, "failures": 0, "fallbacks": 0, "sqp_retries": 0}
         self._lock = threading.Lock()  # plan() calls from several threads take turns
 
     def __repr__(self) -> str:
@@ -658,7 +702,7 @@ class GradientPlanner:
         """A JSON-able description for the run record."""
         return {
             "planner": "gradient",
-            "solver": "ipopt",
+            "solver": self.solver,
             "objective": self.objective,
             "method": self.method,
             "starts": self.starts if isinstance(self.starts, int) else list(self.starts),
@@ -689,6 +733,9 @@ class GradientPlanner:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        # a planner pickled before ``solver`` existed used IPOPT alone
+        self.__dict__.setdefault("solver", "ipopt")
+        self.stats.setdefault("sqp_retries", 0)
         self._lock = threading.Lock()
 
     # -------------------------------------------------------------- building blocks
@@ -701,7 +748,14 @@ class GradientPlanner:
                 # L-BFGS reaches the same optima in ~1.5x the iterations: 3x faster overall
                 opts["hessian_approximation"] = "limited-memory"
             opts.update(self.ipopt_options)
-            self._model = StepModel(scenario, self.objective, ipopt_options=opts)
+            sqp: dict[str, Any] = {
+                "max_iter": self.max_iter,
+                "tol_pr": self.tol,
+                "tol_du": self.tol,
+            }
+            if opts.get("hessian_approximation") == "limited-memory":
+                sqp["hessian_approximation"] = "limited-memory"  # as IPOPT's, for MOO1
+            self._model = StepModel(scenario, self.objective, ipopt_options=opts, sqp_options=sqp)
         return self._model
 
     def spread_starts(self, scenario: Scenario) -> np.ndarray:
@@ -735,10 +789,11 @@ class GradientPlanner:
         lam_g0: ArrayLike | None = None,
         with_f2: bool = True,
     ) -> _Solve:
-        """One IPOPT call over the copies X0 (n, 2) with weights a (n, 3), f1 <= eps (n,)."""
+        """One NLP call over the copies X0 (n, 2) with weights a (n, 3), f1 <= eps (n,): IPOPT,
+        or with ``solver="sqp"`` SQP first and IPOPT from the same starts where SQP does not
+        return "Solve_Succeeded" (the times, iterations and evaluations of both are summed)."""
         sc = model.scenario
         n = len(X0)
-        S = model.solver(n, with_f2)
         ub_f1 = np.full(n, np.inf) if eps is None else np.asarray(eps, dtype=float)
         args = {
             "x0": np.clip(X0, sc.xl, sc.xu).ravel(),
@@ -752,6 +807,22 @@ class GradientPlanner:
             args["lam_x0"] = np.asarray(lam_x0).ravel()
         if lam_g0 is not None:
             args["lam_g0"] = np.asarray(lam_g0).T.ravel()
+        if self.solver == "sqp":
+            first = self._call(model, model.solver(n, with_f2, "sqpmethod"), args, n)
+            if first.status == "Solve_Succeeded":
+                return first
+            res = self._call(model, model.solver(n, with_f2), args, n)
+            res.time += first.time
+            res.iterations += first.iterations
+            res.n_evals += first.n_evals
+            res.sqp_retried = True
+            return res
+        return self._call(model, model.solver(n, with_f2), args, n)
+
+    @staticmethod
+    def _call(model: StepModel, S: Any, args: dict[str, Any], n: int) -> _Solve:
+        """One call of the solver ``S`` (an nlpsol of ``model``) on ``args``."""
+        sc = model.scenario
         with model._lock:  # see StepModel: one call of a solver at a time
             t0 = time.perf_counter()
             r = S(**args)
@@ -767,7 +838,7 @@ class GradientPlanner:
             status=status,
             success=status in SUCCESS_STATUSES,
             iterations=int(st.get("iter_count", 0)),
-            n_evals=int(st.get("n_call_nlp_f", 0)),
+            n_evals=int(st.get("n_call_nlp_f", st.get("n_call_nlp_fg", 0))),  # IPOPT, SQP
             time=elapsed,
         )
 
@@ -851,6 +922,7 @@ class GradientPlanner:
         log["solve_times"].append(res.time)
         log["iterations"].append(res.iterations)
         log["n_evals"] += res.n_evals
+        log["sqp_retries"] += res.sqp_retried
         if not res.success:
             log["solver_failures"] += 1
 
@@ -894,6 +966,7 @@ class GradientPlanner:
             "solve_times": [],
             "iterations": [],
             "n_evals": 0,
+            "sqp_retries": 0,
             "fallback": None,
         }
 
@@ -922,6 +995,7 @@ class GradientPlanner:
         self.stats["solves"] += len(log["statuses"])
         self.stats["failures"] += log["solver_failures"]
         self.stats["fallbacks"] += log["fallback"] is not None
+        self.stats["sqp_retries"] += log["sqp_retries"]
         return plan
 
     def grid_payoff(

@@ -130,8 +130,8 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
     cmap = plt.get_cmap("viridis")
     if vmax > 1.0:
         # the colorbar's arrow (above vmax: unobservable) as the cells show it, washed out
-        top = np.asarray(cmap(1.0))
-        cmap = cmap.with_extremes(over=0.15 * top + 0.85 * np.ones(4))
+        r, g, b, alpha = (0.15 * np.asarray(cmap(1.0)) + 0.85).tolist()
+        cmap = cmap.with_extremes(over=(r, g, b, alpha))
     for ax, mp in zip(axes[0], maps, strict=True):
         ext = (*_cell_extent(mp.xs), *_cell_extent(mp.ys))
         im = ax.imshow(

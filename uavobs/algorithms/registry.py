@@ -149,7 +149,7 @@ workers and the command line included). ``build(pop_size, **options)`` returns a
 ``Algorithm``, as the built-in entries do; it is imported at its first use."""
 
 #: names a plugin may not take: the built-in ones, and the CLI's planners other than these
-_RESERVED = ("grid", "ipopt")
+_RESERVED = ("grid", "ipopt", "sqp")
 _PLUGINS: dict[str, Any] = {}  # plugin name -> its importlib.metadata EntryPoint
 
 
@@ -195,11 +195,11 @@ class _Plugin:
 
 
 def _add_plugins() -> list[str]:
-    """Add the installed plugins of `ENTRY_POINT_GROUP` to `ALGORITHMS` (once, when this
-    module is imported); return the names added. A plugin whose name is not a lower-case
-    identifier, or is taken by a built-in entry or the CLI's ``grid`` and ``ipopt``, is left
-    out with a warning naming it, and so is a name that two plugins declare (each of them:
-    a name never changes meaning with what else is installed). Entry points that cannot be
+    """Add the installed plugins of `ENTRY_POINT_GROUP` to `ALGORITHMS` (once, when this module is
+    imported); return the names added. A plugin whose name is not a lower-case identifier, or is
+    taken by a built-in entry or the CLI's ``grid``, ``ipopt`` and ``sqp``, is left out with a
+    warning naming it, and so is a name that two plugins declare (each of them: a name never
+    changes meaning with what else is installed). Entry points that cannot be
     read (a malformed ``entry_points.txt`` of any installed distribution) leave the
     built-in names alone, with a warning: importing the registry never fails for them."""
     from importlib.metadata import entry_points

@@ -1,0 +1,237 @@
+"""Would another CasADi NLP solver meet issue 5's 3 ms MOO2 step? SQP against IPOPT.
+
+Takes the step problems of the GradientPlanner("moo2") paper loop (seed 0, every
+``--every``-th of its 300 steps) and solves the planner's own weighted NLP on each one (the
+same CasADi graph: the warm copy, started at the previous step's control, and the 2
+spread starts, in one call; no warm multipliers, for either solver) with
+
+- IPOPT, as the planner calls it (``GradientPlanner.model(...).solver(3)``), and
+- CasADi's ``sqpmethod`` with its built-in active-set QP solver ``qrqp`` (exact Hessian),
+  with each of its ``convexify_strategy`` settings ("none" is sqpmethod's default), and
+  IPOPT's iteration limit and tolerance (``max_iter`` 100, ``tol_pr`` = ``tol_du`` = 1e-8),
+
+the solvers taking turns call by call, ``--repeats`` calls each per step (median). For each
+solver it prints the median and p95 time per call, the return statuses, and the quality
+of the best feasible copy: its weighted value J (the planner's grid-payoff normalisation)
+against IPOPT's and against the best feasible point of a 201 x 201 control grid. A solver
+counts as good enough only if it is never worse than that grid's best by more than 1e-3.
+
+Then the closed loops themselves (issue 5's target: a median <= 3 ms per MOO2 weighted
+step): ``GradientPlanner("moo2")`` against ``GradientPlanner("moo2", solver="sqp")``, the
+two alternating, ``--loops`` loops each, and one loop each on MOO3 and (40 steps) MOO1.
+
+    python benchmarks/casadi_solvers.py [--every 1] [--repeats 5] [--loops 3]
+        [--out benchmarks/results/casadi_solvers.txt]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from uavobs import Scenario
+from uavobs.gradient import G_MARGIN, GradientPlanner, _evaluate, control_grid
+from uavobs.simulation import simulate
+
+QUIET = {
+    "print_time": False,
+    "print_iteration": False,
+    "print_header": False,
+    "print_status": False,
+    "error_on_fail": False,
+    "qpsol": "qrqp",
+    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+}
+SQP = {
+    f"sqpmethod + qrqp, convexify {c}": {
+        **QUIET,
+        **({} if c == "none" else {"convexify_strategy": c}),
+    }
+    for c in ("none", "regularize", "eigen-reflect", "eigen-clip")
+}
+IPOPT = "IPOPT (the planner's)"
+PLAIN = "sqpmethod + qrqp, convexify none"
+HYBRID = "sqpmethod + qrqp (none), then IPOPT where it does not succeed"
+GRID = 201
+WORSE = 1e-3
+
+
+class _Keep:
+    """Wrap a planner to keep the step states it is asked to plan and its plans."""
+
+    def __init__(self, planner):
+        self.planner, self.states, self.plans = planner, [], []
+
+    def plan(self, state):
+        self.states.append(state)
+        self.plans.append(self.planner.plan(state))
+        return self.plans[-1]
+
+    def describe(self):
+        return self.planner.describe()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--every", type=int, default=1)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--loops", type=int, default=3)
+    a = ap.parse_args()
+    import casadi as ca
+
+    sc = Scenario.paper()
+    gp = GradientPlanner("moo2")
+    keep = _Keep(gp)
+    simulate(sc, keep, seed=0)
+    model = gp.model(sc)
+    n = 1 + len(gp.spread_starts(sc))
+    U = model._sym.sym("U", 2 * n)
+    P = model._sym.sym("P", model.n_param + 3 * n)
+    obj, gs, f1s = 0, [], []
+    for c in range(n):  # the planner's graph (StepModel._build_solver), for another solver
+        w = P[model.n_param + 3 * c : model.n_param + 3 * c + 3]
+        f1, f2, f2_log, g = model._fn(U[2 * c : 2 * c + 2], P[: model.n_param])
+        obj = obj + w[0] * f1 + w[1] * f2 + w[2] * f2_log
+        gs.append(g)
+        f1s.append(f1)
+    nlp = {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)}
+    solvers = {IPOPT: model.solver(n)}
+    limits = {"max_iter": gp.max_iter, "tol_pr": gp.tol, "tol_du": gp.tol}  # as IPOPT's
+    limits = {"max_iter": gp.max_iter, "tol_pr": gp.tol, "tol_du": gp.tol}  # as IPOPT's
+    for i, (k, o) in enumerate(SQP.items()):
+        solvers[k] = ca.nlpsol(f"sqp_{i}", "sqpmethod", nlp, {**o, **limits})
+    steps = list(range(0, len(keep.states), a.every))
+    names = [*solvers, HYBRID]
+    times = {k: [] for k in names}
+    statuses = {k: Counter() for k in names}
+    iters = {k: [] for k in names}
+    gap_grid = {k: [] for k in names}
+    gap_ipopt = {k: [] for k in names}
+    Xg = control_grid(sc, GRID)
+    for k in steps:
+        problem = keep.states[k].problem("separation")
+        _, Fp = gp.grid_payoff(problem)
+        ideal, span = gp.normalisation(Fp)
+        X0 = gp.spread_starts(sc)
+        warm = keep.plans[k - 1].control if k else X0[0]
+        X0 = np.vstack([warm, X0])
+        wts = np.zeros((n, 3))
+        wts[:, 0] = gp.weights[0] / span[0]
+        wts[:, 1] = gp.weights[1] / span[1]
+        args = {
+            "x0": np.clip(X0, sc.xl, sc.xu).ravel(),
+            "p": np.concatenate([model.params(problem), wts.ravel()]),
+            "lbx": np.tile(sc.xl, n),
+            "ubx": np.tile(sc.xu, n),
+            "lbg": np.concatenate([np.full(n, G_MARGIN), np.full(n, -np.inf)]),
+            "ubg": np.full(2 * n, np.inf),
+        }
+        Fg, Gg = _evaluate(problem, Xg)
+        Jg = gp.weighted_value(Fg, ideal, span)
+        best_grid = float(Jg[Gg[:, 0] <= 0].min())
+        per = {name: [] for name in solvers}
+        last = {}
+        for _ in range(a.repeats):  # the solvers take turns call by call
+            for name, S in solvers.items():
+                t0 = time.perf_counter()
+                r = S(**args)
+                per[name].append(time.perf_counter() - t0)
+                last[name] = (np.asarray(r["x"]).reshape(n, 2), S.stats())
+        # derived: SQP, then IPOPT on the step only where SQP does not succeed (both times)
+        sqp, ipopt = last[PLAIN], last[IPOPT]
+        again = sqp[1].get("return_status") != "Solve_Succeeded"
+        last[HYBRID] = (
+            (ipopt[0], {"return_status": f"IPOPT after SQP: {ipopt[1].get('return_status')}"})
+            if again
+            else sqp
+        )
+        per[HYBRID] = [
+            t + (u if again else 0.0) for t, u in zip(per[PLAIN], per[IPOPT], strict=True)
+        ]
+        best = {}
+        for name, (X, st) in last.items():
+            times[name].append(statistics.median(per[name]))
+            statuses[name][str(st.get("return_status"))] += 1
+            iters[name].append(int(st.get("iter_count", 0)))
+            F, G = _evaluate(problem, np.clip(X, sc.xl, sc.xu))
+            J = gp.weighted_value(F, ideal, span)
+            best[name] = float(J[G[:, 0] <= 0].min()) if (G[:, 0] <= 0).any() else np.inf
+            gap_grid[name].append(best[name] - best_grid)
+        for name in best:
+            gap_ipopt[name].append(best[name] - best[IPOPT])
+    print(
+        f"MOO2 weighted step NLP of the GradientPlanner paper loop, seed 0: steps "
+        f"{steps[0]}..{steps[-1]} every {a.every} ({len(steps)} steps); {n} copies per call; "
+        f"median of {a.repeats} calls per step and solver, the solvers taking turns"
+    )
+    print(
+        f"J: the weighted value of the best feasible copy; 'grid': the best feasible point of "
+        f"a {GRID} x {GRID} control grid; 'worse' means by more than {WORSE:g}"
+    )
+    for name in names:
+        t = np.array(times[name]) * 1e3
+        gg, gi = np.array(gap_grid[name]), np.array(gap_ipopt[name])
+        print(f"\n{name}")
+        print(
+            f"  time per call median {np.median(t):6.3f} ms  p95 {np.percentile(t, 95):6.3f} ms"
+            f"  iterations median {statistics.median(iters[name]):g}"
+            + (" (of the last solver called)" if name == HYBRID else "")
+        )
+        print(f"  statuses {dict(statuses[name])}")
+        print(
+            f"  J - grid best: max {gg.max():.3g}; steps worse than the grid "
+            f"{int((gg > WORSE).sum())} of {len(steps)}, better {int((gg < -1e-9).sum())}"
+        )
+        print(
+            f"  J - IPOPT's J: max {gi.max():.3g}, min {gi.min():.3g}; steps worse than IPOPT "
+            f"{int((gi > WORSE).sum())}"
+        )
+    good = [k for k in names if max(gap_grid[k]) <= WORSE]
+    print(
+        f"\ngood enough (never worse than the grid by more than {WORSE:g}): "
+        f"{', '.join(good) or 'none'}"
+    )
+    loops(a.loops)
+
+
+def loops(repeats: int) -> None:
+    """The closed loops: GradientPlanner(obj) against GradientPlanner(obj, solver="sqp")."""
+    print(
+        f"\n## 2. the 300-step paper loop, seed 0: solver='ipopt' (the default) against "
+        f"solver='sqp', alternating, {repeats} loops each (MOO3: 1; MOO1: 1 of 40 steps); "
+        "per-step planner time "
+        "(Run.step_time) median over the loop, then the median over the loops"
+    )
+    sc = Scenario.paper()
+    for objective, n, steps in (("moo2", repeats, None), ("moo3", 1, None), ("moo1", 1, 40)):
+        res: dict[str, list] = {"ipopt": [], "sqp": []}
+        for _ in range(n):
+            for solver in res:
+                gp = GradientPlanner(objective, solver=solver)
+                run = simulate(sc, gp, seed=0, steps=steps)
+                res[solver].append((float(np.median(run.step_time)), run, dict(gp.stats)))
+        for solver, rows in res.items():
+            ms = [r[0] * 1e3 for r in rows]
+            run, stats = rows[-1][1], rows[-1][2]
+            s = run.summary()
+            print(
+                f"{objective} {solver:5s}: per step median {statistics.median(ms):6.2f} ms "
+                f"({', '.join(f'{m:.2f}' for m in ms)}); solves {stats['solves']}, failures "
+                f"{stats['failures']}, fallbacks {stats['fallbacks']}, SQP retried "
+                f"{stats['sqp_retries']}; ITAE/1e3 loc {s['itae_localization'] / 1e3:.3f} "
+                f"bias(deg) "
+                f"{s['itae_bias_deg'] / 1e3:.3f}; final loc {s['final_localization_error_m']:.3f} m"
+            )
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _common import run_recorded
+
+    run_recorded(main)
