@@ -18,7 +18,9 @@ counts as good enough only if it is never worse than that grid's best by more th
 
 Then the closed loops themselves (issue 5's target: a median <= 3 ms per MOO2 weighted
 step): ``GradientPlanner("moo2")`` against ``GradientPlanner("moo2", solver="sqp")``, the
-two alternating, ``--loops`` loops each, and one loop each on MOO3 and (40 steps) MOO1.
+two alternating, ``--loops`` loops each, and one loop each on MOO3 and (40 steps) MOO1;
+and the epsilon-constraint fronts of either solver (MOO2, MOO3) against the grid reference
+on the 10 step problems of ``bench_gradient.py``'s section 2.
 
     python benchmarks/casadi_solvers.py [--every 1] [--repeats 5] [--loops 3]
         [--out benchmarks/results/casadi_solvers.txt]
@@ -198,6 +200,7 @@ def main() -> None:
         f"{', '.join(good) or 'none'}"
     )
     loops(a.loops)
+    fronts()
 
 
 def loops(repeats: int) -> None:
@@ -227,6 +230,33 @@ def loops(repeats: int) -> None:
                 f"{stats['sqp_retries']}; ITAE/1e3 loc {s['itae_localization'] / 1e3:.3f} "
                 f"bias(deg) "
                 f"{s['itae_bias_deg'] / 1e3:.3f}; final loc {s['final_localization_error_m']:.3f} m"
+            )
+
+
+def fronts() -> None:
+    """Epsilon-constraint fronts with either solver against the grid reference."""
+    from uavobs.gradient_checks import front_quality, states_from_run
+    from uavobs.planners import ParetoPlanner
+
+    ref = simulate(Scenario.paper(), ParetoPlanner("ncmowoa", "mmd"), seed=0)
+    steps = [int(round(x)) for x in np.linspace(0, ref.n_steps - 1, 10)]
+    states = states_from_run(ref, steps)
+    print(
+        f"\n## 3. epsilon-constraint fronts on steps {steps} of the MOO1 NCMOWOA seed-0 run "
+        "(as bench_gradient.py's section 2), against the 401 x 401 + refine 11 grid reference"
+    )
+    for objective in ("separation", "fisher"):
+        for solver in ("ipopt", "sqp"):
+            gp = GradientPlanner(objective, method="epsilon", solver=solver)
+            rows = front_quality(states, planner=gp, n_grid=401, refine=11)
+            igd = np.array([r["igd_pymoo"] for r in rows])
+            t = np.array([r["solve_time"] for r in rows]) * 1e3
+            print(
+                f"{objective:10s} {solver:5s}: IGD max {igd.max():.4f} median {np.median(igd):.4f}"
+                f"; front time median {np.median(t):6.1f} ms, p95 {np.percentile(t, 95):6.1f} ms"
+                f"; calls {sum(r['ipopt_calls'] for r in rows)}, failures "
+                f"{sum(r['solver_failures'] for r in rows)}, SQP retried "
+                f"{sum(r['sqp_retries'] for r in rows)}"
             )
 
 

@@ -139,14 +139,20 @@ def test_weighted_no_worse_than_41_grid(short_run, objective, steps):
         assert plan.j_hat == pytest.approx(float(problem.j_hat(u[None, :])[0]), rel=1e-9)
 
 
-@pytest.mark.parametrize("objective", ["separation", "fisher"])
-def test_epsilon_front_within_igd_001_of_grid_reference(short_run, objective):
+@pytest.mark.parametrize(
+    "objective, solver", [("separation", "ipopt"), ("fisher", "ipopt"), ("separation", "sqp")]
+)
+def test_epsilon_front_within_igd_001_of_grid_reference(short_run, objective, solver):
     states = states_from_run(short_run, [0, 30, 59])
-    rows = front_quality(states, objective, n_grid=401, refine=11)
+    planner = GradientPlanner(objective, method="epsilon", solver=solver)
+    rows = front_quality(states, planner=planner, n_grid=401, refine=11)
     for r in rows:
         assert r["igd_pymoo"] <= 0.01, r
         assert r["solver_failures"] == 0
         assert r["n_ref"] >= 1 and r["igd_paper"] <= r["igd_pymoo"] + 1e-12
+        # a count of the front's calls that IPOPT solved again (none without SQP)
+        limit = 0 if solver == "ipopt" else r["ipopt_calls"]
+        assert isinstance(r["sqp_retries"], int) and 0 <= r["sqp_retries"] <= limit
 
 
 def test_one_point_moo3_front_is_scored_on_the_feasible_range():

@@ -220,3 +220,18 @@ def test_series_objective_is_much_cheaper_than_exact_sums():
     t_fast = _median_time(lambda: fast.j_hat(P), 9)
     t_exact = _median_time(lambda: exact.j_hat(P), 5)
     assert t_exact / t_fast >= 3.0, (t_exact, t_fast)  # measured ~15x
+
+
+def test_sqp_gradient_planner_is_cheaper_than_ipopt_on_moo2():
+    from uavobs.gradient import GradientPlanner
+
+    sc = Scenario.paper()
+    ratios = []
+    for _ in range(3):  # the two take turns: a burst of load spoils one pair, not a side
+        t = {}
+        for solver in ("ipopt", "sqp"):
+            run = simulate(sc, GradientPlanner("moo2", solver=solver), seed=0, steps=40)
+            t[solver] = float(np.median(run.step_time))
+        ratios.append(t["ipopt"] / t["sqp"])
+    # measured ~3x per step over the 300-step loop (benchmarks/casadi_solvers.py)
+    assert np.median(ratios) >= 1.5, ratios

@@ -61,9 +61,10 @@ def front_quality(
     such steps): ``igd_pymoo`` (mean distance: the acceptance number), ``igdp_pymoo``
     (IGD+), ``igd_paper`` (sqrt-sum / |P*|), ``gd_pymoo``, ``gd_paper``, ``hv`` (reference
     point 1.1, 1.1), plus
-    ``solve_time`` [s] (sum of the front's IPOPT calls), ``wall_time`` [s], ``ipopt_calls``,
-    ``solver_failures``, ``n_points``, ``n_ref``, ``ref_dominated`` (reference points that
-    an epsilon point strictly dominates: where the grid itself is off). For each name in
+    ``solve_time`` [s] (sum of the front's solver calls), ``wall_time`` [s], ``ipopt_calls``,
+    ``solver_failures``, ``sqp_retries`` (``solver="sqp"``: calls IPOPT solved again),
+    ``n_points``, ``n_ref``, ``ref_dominated`` (reference points that an epsilon point
+    strictly dominates: where the grid itself is off). For each name in
     ``algorithms`` (registry names, e.g. "ncmowoa") the algorithm's feasible first front on
     the same problem (seed = the state's ``algorithm_seed``) is scored too, under
     ``<name>_igd_pymoo`` etc. The step model is the one ``objective`` and ``planner`` name
@@ -105,6 +106,7 @@ def front_quality(
             "wall_time": wall,
             "ipopt_calls": len(log["statuses"]),
             "solver_failures": log["solver_failures"],
+            "sqp_retries": log["sqp_retries"],
             "n_grid": n_grid,
             "refine": refine,
         }
