@@ -85,6 +85,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--loops", type=int, default=3)
     a = ap.parse_args()
+    for name in ("every", "repeats", "loops"):
+        if getattr(a, name) < 1:
+            ap.error(f"--{name}: must be >= 1, got {getattr(a, name)}")
     import casadi as ca
 
     sc = Scenario.paper()
@@ -104,7 +107,6 @@ def main() -> None:
         f1s.append(f1)
     nlp = {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)}
     solvers = {IPOPT: model.solver(n)}
-    limits = {"max_iter": gp.max_iter, "tol_pr": gp.tol, "tol_du": gp.tol}  # as IPOPT's
     limits = {"max_iter": gp.max_iter, "tol_pr": gp.tol, "tol_du": gp.tol}  # as IPOPT's
     for i, (k, o) in enumerate(SQP.items()):
         solvers[k] = ca.nlpsol(f"sqp_{i}", "sqpmethod", nlp, {**o, **limits})
@@ -149,7 +151,10 @@ def main() -> None:
         sqp, ipopt = last[PLAIN], last[IPOPT]
         again = sqp[1].get("return_status") != "Solve_Succeeded"
         last[HYBRID] = (
-            (ipopt[0], {"return_status": f"IPOPT after SQP: {ipopt[1].get('return_status')}"})
+            (  # IPOPT's stats, so "iterations ... of the last solver called" are IPOPT's
+                ipopt[0],
+                {**ipopt[1], "return_status": f"IPOPT after SQP: {ipopt[1].get('return_status')}"},
+            )
             if again
             else sqp
         )

@@ -153,6 +153,11 @@ def test_epsilon_front_within_igd_001_of_grid_reference(short_run, objective, so
         # a count of the front's calls that IPOPT solved again (none without SQP)
         limit = 0 if solver == "ipopt" else r["ipopt_calls"]
         assert isinstance(r["sqp_retries"], int) and 0 <= r["sqp_retries"] <= limit
+    if solver == "sqp":
+        # found by review: the rows' count could stay 0, or every call be retried (SQP's own
+        # answers never used), and the loop above still pass. Measured: 10 of 209 retried
+        retried, calls = sum(r["sqp_retries"] for r in rows), sum(r["ipopt_calls"] for r in rows)
+        assert 0 < retried < calls / 4, (retried, calls)
 
 
 def test_one_point_moo3_front_is_scored_on_the_feasible_range():
@@ -599,11 +604,21 @@ def test_sqp_solver_reaches_the_grids_optimum_and_retries_with_ipopt(
         assert J <= J_grid + 1e-6 * max(1.0, abs(J_grid))
         retries += plan.info["sqp_retries"]
         assert plan.info["sqp_retries"] in (0, 1)  # one call per weighted step, retried once
+        # SQP's own status; the one in statuses is of the result used (SQP's, or IPOPT's)
+        (sqp_status,) = plan.info["sqp_statuses"]
+        assert (sqp_status == "Solve_Succeeded") == (plan.info["sqp_retries"] == 0)
+        if sqp_status == "Solve_Succeeded":
+            assert plan.info["statuses"] == ["Solve_Succeeded"]
     assert planner.stats["sqp_retries"] == retries
     assert planner.stats["solves"] == len(steps)
-    assert capfd.readouterr().out == ""  # SQP and qrqp print nothing
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""  # SQP and qrqp print nothing
     if objective == "fisher":
         assert retries >= 1  # the retry path was taken (most MOO3 SQP calls fail)
+    else:
+        # found by review: a planner that retried every call (SQP's answer never used) passed
+        # all of the above; on MOO2 SQP's own answer is the one used on most steps (4 of 5)
+        assert retries < len(steps) / 2, retries
 
 
 def test_a_failed_sqp_call_is_solved_again_by_ipopt(short_run):
@@ -639,3 +654,31 @@ def test_the_sqp_planner_pickles_and_an_older_pickle_means_ipopt(short_run):
     assert revived.solver == "ipopt" and revived.describe()["solver"] == "ipopt"
     revived.plan(st)
     assert revived.stats["sqp_retries"] == 0 and revived.stats["steps"] == 1
+
+
+def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them():
+    # found by review: SQP took the planner's max_iter and tol even where ipopt_options gave
+    # IPOPT others, and L-BFGS only when ipopt_options spelled it without "ipopt."
+    def sqp_options(**kwargs):
+        return GradientPlanner(solver="sqp", **kwargs).model(SC).sqp_options
+
+    assert sqp_options() == {"max_iter": 100, "tol_pr": 1e-8, "tol_du": 1e-8}
+    assert sqp_options(max_iter=7, tol=1e-6) == {"max_iter": 7, "tol_pr": 1e-6, "tol_du": 1e-6}
+    assert sqp_options(ipopt_options={"max_iter": 300, "tol": 1e-7}) == {
+        "max_iter": 300,
+        "tol_pr": 1e-7,
+        "tol_du": 1e-7,
+    }
+    lbfgs = {"max_iter": 100, "tol_pr": 1e-8, "tol_du": 1e-8}
+    lbfgs["hessian_approximation"] = "limited-memory"
+    for key in ("hessian_approximation", "ipopt.hessian_approximation"):
+        assert sqp_options(ipopt_options={key: "limited-memory"}) == lbfgs
+    assert GradientPlanner("mmd", solver="sqp").model(SC).sqp_options == lbfgs
+    exact = {"ipopt.hessian_approximation": "exact"}
+    assert (
+        "hessian_approximation"
+        not in GradientPlanner("mmd", solver="sqp", ipopt_options=exact).model(SC).sqp_options
+    )
+    # the StepModel's positional parameters before sqp_options keep their meaning
+    model = StepModel(SC, "separation", None, 1e6, 50.0, 1e-16, 40)
+    assert (model.j_cap, model.series_tol, model.p_max, model.sqp_options) == (50.0, 1e-16, 40, {})

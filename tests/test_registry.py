@@ -367,6 +367,18 @@ def test_a_taken_or_malformed_plugin_name_is_left_out_with_a_warning(plugins):
     assert ALGORITHMS["nsga2"].__module__ == "uavobs.algorithms.registry"
 
 
+def test_the_cli_planner_names_are_taken(plugins):
+    # found by review: "sqp" became a CLI planner name (--algorithm sqp) and was reserved,
+    # but no test said so; a plugin of that name would shadow or be shadowed by it
+    with pytest.warns(RuntimeWarning) as record:
+        assert plugins({n: "uavobs_testplugin:build" for n in ("grid", "ipopt", "sqp")}) == []
+    said = sorted(str(w.message) for w in record)
+    assert len(said) == 3
+    for name, msg in zip(("grid", "ipopt", "sqp"), said, strict=True):
+        assert f"'{name}'" in msg and "built-in name" in msg
+    assert "sqp" not in ALGORITHMS
+
+
 def test_a_plugin_that_does_not_load_or_build_says_which(plugins):
     plugins(
         {"gone": "uavobs_no_such_module:build", "notalgo": "uavobs_testplugin:not_an_algorithm"}

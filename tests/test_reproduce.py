@@ -311,6 +311,7 @@ def test_map_colorbar_is_washed_out_where_the_cells_are():
     # found by review: cells at or above J-hat = 1 are drawn under a white veil, but the
     # colorbar showed 1-5 in full colour, a range no cell of the map ever showed
     import matplotlib.pyplot as plt
+    from matplotlib.collections import QuadMesh
     from matplotlib.colors import to_rgba
 
     from uavobs.plots import plot_observability_maps
@@ -325,6 +326,14 @@ def test_map_colorbar_is_washed_out_where_the_cells_are():
     np.testing.assert_allclose(ys[0], (1.0, 5.0))
     top = np.asarray(to_rgba(plt.get_cmap("viridis")(1.0)))
     np.testing.assert_allclose(over, 0.15 * top + 0.85)
+    # the veil stays above the colour strip, which the colorbar redraws when the norm changes
+    fig = plot_observability_maps([_map()])
+    cax = fig.axes[-1]
+    fig.axes[0].images[0].set_clim(0.0, 4.0)
+    (veil,) = [p for p in cax.patches if p.get_facecolor()[:3] == (1.0, 1.0, 1.0)]
+    (solids,) = [c for c in cax.collections if isinstance(c, QuadMesh)]
+    assert veil.get_zorder() > solids.get_zorder()
+    plt.close(fig)
     fig = plot_observability_maps([_map()], vmax=1.0)  # nothing above 1 on the bar: no veil
     assert not [p for p in fig.axes[-1].patches if p.get_facecolor()[:3] == (1.0, 1.0, 1.0)]
     plt.close(fig)

@@ -108,9 +108,10 @@ SQP_OPTIONS: dict[str, Any] = {
 }
 """CasADi ``sqpmethod`` options of ``solver="sqp"`` (silent, failures returned): its own
 active-set QP solver qrqp (built into CasADi's wheels), no convexification (sqpmethod's
-default; the convexified variants hit the iteration limit on most MOO2 steps and still
-reached worse optima: ``python benchmarks/casadi_solvers.py``); the planner adds its
-``max_iter`` and ``tol`` (as ``tol_pr`` and ``tol_du``)."""
+default; the convexified variants hit the iteration limit on 76-267 of 300 MOO2 steps and
+still reached worse optima: ``python benchmarks/casadi_solvers.py``); the planner adds
+IPOPT's ``max_iter``, ``tol`` (as ``tol_pr`` and ``tol_du``) and, where it is L-BFGS, its
+``hessian_approximation``."""
 
 DEGENERATE_RTOL = 1e-8
 """A payoff-table range below DEGENERATE_RTOL max(1, |f*|) counts as a one-point front."""
@@ -268,10 +269,10 @@ class StepModel:
         objective: str = "separation",
         ipopt_options: dict[str, Any] | None = None,
         separation_cap: float = SEPARATION_CAP,
-        sqp_options: dict[str, Any] | None = None,
         j_cap: float = J_CAP,
         series_tol: float = SERIES_TOL,
         p_max: int = SERIES_P_MAX,
+        sqp_options: dict[str, Any] | None = None,
     ) -> None:
         objective = resolve_objective(objective)
         self.scenario = scenario
@@ -545,6 +546,7 @@ class _Solve:
     n_evals: int
     time: float
     sqp_retried: bool = False  # solver="sqp": SQP did not succeed, so IPOPT solved it again
+    sqp_status: str | None = None  # solver="sqp": SQP's own return status (None: no SQP call)
 
 
 # ---------------------------------------------------------------------------------- planner
@@ -579,19 +581,24 @@ class GradientPlanner:
     first plan) plus, with ``warm_start``, the previous
     step's solution of the same role (its point; its multipliers are passed too, but IPOPT
     reads them only with ``ipopt_options={"warm_start_init_point": "yes"}``, which is not
-    the default). All copies go into one IPOPT call (separable objective, block-diagonal
-    KKT system).
+    the default; ``solver="sqp"``'s SQP always starts from them). All copies go into one
+    IPOPT call (separable objective, block-diagonal KKT system).
 
     ``solver="sqp"``: each NLP call goes first to CasADi's SQP (``sqpmethod`` with its active-set QP
     solver qrqp, `SQP_OPTIONS`, the exact Hessian or, where IPOPT uses it, L-BFGS; the same
     ``max_iter`` and ``tol``), and again to IPOPT, from the same starts, when SQP does not
-    return "Solve_Succeeded" (``Plan.info["sqp_retries"]``; the time is both calls'). It pays
-    off on MOO2: over the 300-step paper loop's step problems, SQP is ~9x cheaper per call than
-    IPOPT (~3x per loop step), retries 12 of 300, and its best copy is never worse than a 201 x
-    201 grid's best by more than 2e-5 in the weighted value (``python
-    benchmarks/casadi_solvers.py``). On MOO3 most SQP calls fail (and are solved again), on MOO1
-    (L-BFGS) it is slower: use it for MOO2. Its controls are other optima or the same ones to
-    its tolerance, so the runs differ from IPOPT's.
+    return "Solve_Succeeded" (``Plan.info["sqp_retries"]``; the time, iterations and evaluations
+    are both calls'; ``statuses`` holds the status of the call whose result is used, SQP's or,
+    after a retry, IPOPT's, and ``sqp_statuses`` SQP's own). IPOPT's ``max_iter``, ``tol`` and
+    L-BFGS (``ipopt_options``' included) are SQP's too; IPOPT's other options are not. It pays
+    off on MOO2: on the 300-step paper loop's step problems (without warm multipliers), SQP is
+    ~8x cheaper per call than IPOPT, retries 12 of 300, and its best copy is never worse than a
+    201 x 201 grid's best by more than 2e-5 in the weighted value; in the loop itself it is
+    ~2.4x cheaper per step and retries 7 (``python benchmarks/casadi_solvers.py``). On MOO3
+    most SQP calls fail (and are solved again), on MOO1 (L-BFGS) it is slower: use it for MOO2.
+    Its controls are other optima or the same ones to its tolerance, so the runs differ from
+    IPOPT's. ``Plan.n_evals`` counts IPOPT's objective evaluations (``n_call_nlp_f``) and
+    SQP's joint objective-and-constraint ones (``n_call_nlp_fg``), not the same quantity.
 
     Every IPOPT call whose status is not in ``SUCCESS_STATUSES`` counts as a failure and
     is recovered from. ``weighted``: the best feasible point (in the weighted objective)
@@ -601,8 +608,9 @@ class GradientPlanner:
     an empty front falls back to the grid's feasible first front. A payoff minimiser that
     no copy of a successful IPOPT call reached feasibly comes from the grid.
     ``Plan.info`` holds ``solver_failures``, ``statuses``, ``solve_times``, ``iterations``,
-    ``ipopt_time``, ``fallback`` (None, "iterate" or "grid") and, for ``weighted``, the
-    payoff table ``payoff_F``; the planner keeps running totals in ``stats``.
+    ``ipopt_time`` (all solver calls' time, SQP's too), ``sqp_retries`` (and with
+    ``solver="sqp"`` ``sqp_statuses``), ``fallback`` (None, "iterate" or "grid") and, for
+    ``weighted``, the payoff table ``payoff_F``; the planner keeps running totals in ``stats``.
     """
 
     def __init__(
@@ -748,12 +756,16 @@ class GradientPlanner:
                 # L-BFGS reaches the same optima in ~1.5x the iterations: 3x faster overall
                 opts["hessian_approximation"] = "limited-memory"
             opts.update(self.ipopt_options)
+            # SQP's limits and Hessian are IPOPT's as the solver gets them (ipopt_options'
+            # max_iter, tol, hessian_approximation included, with or without "ipopt.")
+            eff = _nlpsol_options(opts)
+            tol = float(eff["ipopt.tol"])
             sqp: dict[str, Any] = {
-                "max_iter": self.max_iter,
-                "tol_pr": self.tol,
-                "tol_du": self.tol,
+                "max_iter": int(eff["ipopt.max_iter"]),
+                "tol_pr": tol,
+                "tol_du": tol,
             }
-            if opts.get("hessian_approximation") == "limited-memory":
+            if eff.get("ipopt.hessian_approximation") == "limited-memory":
                 sqp["hessian_approximation"] = "limited-memory"  # as IPOPT's, for MOO1
             self._model = StepModel(scenario, self.objective, ipopt_options=opts, sqp_options=sqp)
         return self._model
@@ -809,6 +821,7 @@ class GradientPlanner:
             args["lam_g0"] = np.asarray(lam_g0).T.ravel()
         if self.solver == "sqp":
             first = self._call(model, model.solver(n, with_f2, "sqpmethod"), args, n)
+            first.sqp_status = first.status
             if first.status == "Solve_Succeeded":
                 return first
             res = self._call(model, model.solver(n, with_f2), args, n)
@@ -816,6 +829,7 @@ class GradientPlanner:
             res.iterations += first.iterations
             res.n_evals += first.n_evals
             res.sqp_retried = True
+            res.sqp_status = first.status
             return res
         return self._call(model, model.solver(n, with_f2), args, n)
 
@@ -923,6 +937,8 @@ class GradientPlanner:
         log["iterations"].append(res.iterations)
         log["n_evals"] += res.n_evals
         log["sqp_retries"] += res.sqp_retried
+        if res.sqp_status is not None:
+            log.setdefault("sqp_statuses", []).append(res.sqp_status)
         if not res.success:
             log["solver_failures"] += 1
 
@@ -960,7 +976,7 @@ class GradientPlanner:
 
     # -------------------------------------------------------------- plan
     def _new_log(self) -> dict[str, Any]:
-        return {
+        log: dict[str, Any] = {
             "solver_failures": 0,
             "statuses": [],
             "solve_times": [],
@@ -969,6 +985,9 @@ class GradientPlanner:
             "sqp_retries": 0,
             "fallback": None,
         }
+        if self.solver == "sqp":
+            log["sqp_statuses"] = []  # SQP's own status of each call (statuses: the used one's)
+        return log
 
     def plan(self, state: StepState) -> Plan:
         """Solve the step problem of ``state`` with IPOPT and return the control.

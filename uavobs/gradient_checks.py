@@ -61,7 +61,8 @@ def front_quality(
     such steps): ``igd_pymoo`` (mean distance: the acceptance number), ``igdp_pymoo``
     (IGD+), ``igd_paper`` (sqrt-sum / |P*|), ``gd_pymoo``, ``gd_paper``, ``hv`` (reference
     point 1.1, 1.1), plus
-    ``solve_time`` [s] (sum of the front's solver calls), ``wall_time`` [s], ``ipopt_calls``,
+    ``solve_time`` [s] (sum of the front's solver calls), ``wall_time`` [s], ``ipopt_calls``
+    (NLP calls; with ``solver="sqp"`` one that IPOPT solved again counts once),
     ``solver_failures``, ``sqp_retries`` (``solver="sqp"``: calls IPOPT solved again),
     ``n_points``, ``n_ref``, ``ref_dominated`` (reference points that an epsilon point
     strictly dominates: where the grid itself is off). For each name in

@@ -175,7 +175,8 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
     )
     if vmax > 1.0:
         # the colorbar as the cells show it: washed out at and above 1, like the cells
-        cb.ax.axhspan(1.0, vmax, color="white", alpha=0.85, lw=0)
+        # (above the colour strip, 1, which the colorbar redraws when the norm changes)
+        cb.ax.axhspan(1.0, vmax, color="white", alpha=0.85, lw=0, zorder=1.5)
     return fig
 
 
