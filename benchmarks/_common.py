@@ -23,6 +23,22 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 
 
+class Keep:
+    """Wrap a planner to keep the step states it is asked to plan and the plans it gives
+    (``simulate`` keeps only the arrays)."""
+
+    def __init__(self, planner) -> None:
+        self.planner, self.states, self.plans = planner, [], []
+
+    def plan(self, state):
+        self.states.append(state)
+        self.plans.append(self.planner.plan(state))
+        return self.plans[-1]
+
+    def describe(self):
+        return self.planner.describe()
+
+
 def machine_lines(command: Sequence[str] | str | None = None) -> list[str]:
     """Lines describing this machine, the versions and the command, for a results file."""
     import pymoo

@@ -64,21 +64,6 @@ GRID = 201
 WORSE = 1e-3
 
 
-class _Keep:
-    """Wrap a planner to keep the step states it is asked to plan and its plans."""
-
-    def __init__(self, planner):
-        self.planner, self.states, self.plans = planner, [], []
-
-    def plan(self, state):
-        self.states.append(state)
-        self.plans.append(self.planner.plan(state))
-        return self.plans[-1]
-
-    def describe(self):
-        return self.planner.describe()
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--every", type=int, default=1)
@@ -92,7 +77,9 @@ def main() -> None:
 
     sc = Scenario.paper()
     gp = GradientPlanner("moo2")
-    keep = _Keep(gp)
+    from _common import Keep  # benchmarks/ is on sys.path (below)
+
+    keep = Keep(gp)
     simulate(sc, keep, seed=0)
     model = gp.model(sc)
     n = 1 + len(gp.spread_starts(sc))

@@ -41,27 +41,15 @@ OPTIONS = {
 }
 
 
-class _Keep:
-    """Wrap a planner to keep the step states it is asked to plan."""
-
-    def __init__(self, planner):
-        self.planner, self.states = planner, []
-
-    def plan(self, state):
-        self.states.append(state)
-        return self.planner.plan(state)
-
-    def describe(self):
-        return self.planner.describe()
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=40)
     ap.add_argument("--step", type=int, default=30)
     a = ap.parse_args()
     gp = GradientPlanner("moo2")
-    keep = _Keep(gp)
+    from _common import Keep  # benchmarks/ is on sys.path (below)
+
+    keep = Keep(gp)
     simulate(Scenario.paper(), keep, seed=0, steps=a.step + 1)
     problem = keep.states[a.step].problem("separation")
     base = gp.model(problem.scenario)
