@@ -937,8 +937,8 @@ class GradientPlanner:
         log["iterations"].append(res.iterations)
         log["n_evals"] += res.n_evals
         log["sqp_retries"] += res.sqp_retried
-        if res.sqp_status is not None:
-            log.setdefault("sqp_statuses", []).append(res.sqp_status)
+        if res.sqp_status is not None:  # solver="sqp", whose logs have the list
+            log["sqp_statuses"].append(res.sqp_status)
         if not res.success:
             log["solver_failures"] += 1
 
