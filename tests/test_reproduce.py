@@ -1,4 +1,5 @@
 import csv
+import re
 
 import numpy as np
 
@@ -51,7 +52,9 @@ def test_reproduce_small_end_to_end(tmp_path):
     assert all("**" in c for c in res["claims"])
     # the report's state count and k = 0 ratio are this scenario's, not the paper's (301, 1.33)
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
-    assert "over the 5 states" in report and "301" not in report
+    # (the paper's count as a count of states: a bare "301" can be in a measured time, the
+    # machine's name or the folder's path, as it once was at the lowest dependency versions)
+    assert "over the 5 states" in report and not re.search(r"\b301 states\b", report)
     e0 = np.hypot(290.0 - 300.0, 270.0 - 300.0)  # |x_0 - x| / sqrt(tr P0), P0 15 m per axis
     text = f"one fixed estimate, the scenario's `estimate_start` (ratio {e0 / 450**0.5:.2f} at"
     assert text in report and "1.33" not in report
