@@ -38,23 +38,11 @@ from pathlib import Path
 import numpy as np
 
 from uavobs import Scenario
-from uavobs.gradient import G_MARGIN, GradientPlanner, _evaluate, control_grid
+from uavobs.gradient import G_MARGIN, GradientPlanner, StepModel, _evaluate, control_grid
 from uavobs.simulation import simulate
 
-QUIET = {
-    "print_time": False,
-    "print_iteration": False,
-    "print_header": False,
-    "print_status": False,
-    "error_on_fail": False,
-    "qpsol": "qrqp",
-    "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-}
-SQP = {
-    f"sqpmethod + qrqp, convexify {c}": {
-        **QUIET,
-        **({} if c == "none" else {"convexify_strategy": c}),
-    }
+SQP = {  # each on top of the planner's own SQP options (gradient.SQP_OPTIONS, its limits)
+    f"sqpmethod + qrqp, convexify {c}": {} if c == "none" else {"convexify_strategy": c}
     for c in ("none", "regularize", "eigen-reflect", "eigen-clip")
 }
 IPOPT = "IPOPT (the planner's)"
@@ -73,8 +61,6 @@ def main() -> None:
     for name in ("every", "repeats", "loops"):
         if getattr(a, name) < 1:
             ap.error(f"--{name}: must be >= 1, got {getattr(a, name)}")
-    import casadi as ca
-
     sc = Scenario.paper()
     gp = GradientPlanner("moo2")
     from _common import Keep  # benchmarks/ is on sys.path (below)
@@ -83,20 +69,15 @@ def main() -> None:
     simulate(sc, keep, seed=0)
     model = gp.model(sc)
     n = 1 + len(gp.spread_starts(sc))
-    U = model._sym.sym("U", 2 * n)
-    P = model._sym.sym("P", model.n_param + 3 * n)
-    obj, gs, f1s = 0, [], []
-    for c in range(n):  # the planner's graph (StepModel._build_solver), for another solver
-        w = P[model.n_param + 3 * c : model.n_param + 3 * c + 3]
-        f1, f2, f2_log, g = model._fn(U[2 * c : 2 * c + 2], P[: model.n_param])
-        obj = obj + w[0] * f1 + w[1] * f2 + w[2] * f2_log
-        gs.append(g)
-        f1s.append(f1)
-    nlp = {"x": U, "p": P, "f": obj, "g": ca.vertcat(*gs, *f1s)}
     solvers = {IPOPT: model.solver(n)}
-    limits = {"max_iter": gp.max_iter, "tol_pr": gp.tol, "tol_du": gp.tol}  # as IPOPT's
-    for i, (k, o) in enumerate(SQP.items()):
-        solvers[k] = ca.nlpsol(f"sqp_{i}", "sqpmethod", nlp, {**o, **limits})
+    for k, o in SQP.items():  # the planner's NLP and SQP limits (as IPOPT's), for each variant
+        variant = StepModel(
+            sc,
+            "separation",
+            ipopt_options=model.ipopt_options,
+            sqp_options={**model.sqp_options, **o},
+        )
+        solvers[k] = variant.solver(n, True, "sqpmethod")
     steps = list(range(0, len(keep.states), a.every))
     names = [*solvers, HYBRID]
     times = {k: [] for k in names}
