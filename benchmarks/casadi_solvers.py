@@ -20,7 +20,9 @@ Then the closed loops themselves (issue 5's target: a median <= 3 ms per MOO2 we
 step): ``GradientPlanner("moo2")`` against ``GradientPlanner("moo2", solver="sqp")``, the
 two alternating, ``--loops`` loops each, and one loop each on MOO3 and (40 steps) MOO1;
 and the epsilon-constraint fronts of either solver (MOO2, MOO3) against the grid reference
-on the 10 step problems of ``bench_gradient.py``'s section 2.
+on the 10 step problems of ``bench_gradient.py``'s section 2. Last, the per-call comparison
+on the MOO3 loop's step problems: IPOPT, the planner's SQP (L-BFGS on MOO3) and SQP with the
+exact Hessian, which the planner used on MOO3 before and which stalls there.
 
     python benchmarks/casadi_solvers.py [--every 1] [--repeats 5] [--loops 3]
         [--out benchmarks/results/casadi_solvers.txt]
@@ -41,13 +43,15 @@ from uavobs import Scenario
 from uavobs.gradient import G_MARGIN, GradientPlanner, StepModel, _evaluate, control_grid
 from uavobs.simulation import simulate
 
-SQP = {  # each on top of the planner's own SQP options (gradient.SQP_OPTIONS, its limits)
+SQP = {  # MOO2: each on top of the planner's own SQP options (gradient.SQP_OPTIONS, its limits)
     f"sqpmethod + qrqp, convexify {c}": {} if c == "none" else {"convexify_strategy": c}
     for c in ("none", "regularize", "eigen-reflect", "eigen-clip")
 }
+SQP_MOO3 = {  # MOO3: the planner's (L-BFGS), then the exact Hessian it does not use
+    "sqpmethod + qrqp, L-BFGS (the planner's)": {},
+    "sqpmethod + qrqp, exact Hessian, convexify none": {"hessian_approximation": "exact"},
+}
 IPOPT = "IPOPT (the planner's)"
-PLAIN = "sqpmethod + qrqp, convexify none"
-HYBRID = "sqpmethod + qrqp (none), then IPOPT where it does not succeed"
 GRID = 201
 WORSE = 1e-3
 
@@ -61,8 +65,21 @@ def main() -> None:
     for name in ("every", "repeats", "loops"):
         if getattr(a, name) < 1:
             ap.error(f"--{name}: must be >= 1, got {getattr(a, name)}")
+    per_call("moo2", SQP, "sqpmethod + qrqp (none)", a.every, a.repeats)
+    loops(a.loops)
+    fronts()
+    print(
+        "\n## 4. MOO3: the per-call comparison above on the MOO3 loop's step problems; the "
+        "planner's SQP takes L-BFGS there, the exact Hessian being the variant"
+    )
+    per_call("moo3", SQP_MOO3, "sqpmethod + qrqp (L-BFGS)", a.every, a.repeats)
+
+
+def per_call(objective: str, variants: dict, short: str, every: int, repeats: int) -> None:
+    """The per-call comparison on the step problems of the ``objective`` IPOPT loop; the first
+    of ``variants`` is the planner's SQP, which the derived "then IPOPT" row (``short``) uses."""
     sc = Scenario.paper()
-    gp = GradientPlanner("moo2")
+    gp = GradientPlanner(objective)
     from _common import Keep  # benchmarks/ is on sys.path (below)
 
     keep = Keep(gp)
@@ -70,16 +87,18 @@ def main() -> None:
     model = gp.model(sc)
     n = 1 + len(gp.spread_starts(sc))
     solvers = {IPOPT: model.solver(n)}
-    for k, o in SQP.items():  # the planner's NLP and SQP limits (as IPOPT's), for each variant
+    for k, o in variants.items():  # the planner's NLP and SQP limits (as IPOPT's), each variant
         variant = StepModel(
             sc,
-            "separation",
+            gp.objective,
             ipopt_options=model.ipopt_options,
             sqp_options={**model.sqp_options, **o},
         )
         solvers[k] = variant.solver(n, True, "sqpmethod")
-    steps = list(range(0, len(keep.states), a.every))
-    names = [*solvers, HYBRID]
+    plain = next(iter(variants))
+    hybrid = f"{short}, then IPOPT where it does not succeed"
+    steps = list(range(0, len(keep.states), every))
+    names = [*solvers, hybrid]
     times = {k: [] for k in names}
     statuses = {k: Counter() for k in names}
     iters = {k: [] for k in names}
@@ -87,7 +106,7 @@ def main() -> None:
     gap_ipopt = {k: [] for k in names}
     Xg = control_grid(sc, GRID)
     for k in steps:
-        problem = keep.states[k].problem("separation")
+        problem = keep.states[k].problem(gp.objective)
         _, Fp = gp.grid_payoff(problem)
         ideal, span = gp.normalisation(Fp)
         X0 = gp.spread_starts(sc)
@@ -109,16 +128,16 @@ def main() -> None:
         best_grid = float(Jg[Gg[:, 0] <= 0].min())
         per = {name: [] for name in solvers}
         last = {}
-        for _ in range(a.repeats):  # the solvers take turns call by call
+        for _ in range(repeats):  # the solvers take turns call by call
             for name, S in solvers.items():
                 t0 = time.perf_counter()
                 r = S(**args)
                 per[name].append(time.perf_counter() - t0)
                 last[name] = (np.asarray(r["x"]).reshape(n, 2), S.stats())
         # derived: SQP, then IPOPT on the step only where SQP does not succeed (both times)
-        sqp, ipopt = last[PLAIN], last[IPOPT]
+        sqp, ipopt = last[plain], last[IPOPT]
         again = sqp[1].get("return_status") != "Solve_Succeeded"
-        last[HYBRID] = (
+        last[hybrid] = (
             (  # IPOPT's stats, so "iterations ... of the last solver called" are IPOPT's
                 ipopt[0],
                 {**ipopt[1], "return_status": f"IPOPT after SQP: {ipopt[1].get('return_status')}"},
@@ -126,8 +145,8 @@ def main() -> None:
             if again
             else sqp
         )
-        per[HYBRID] = [
-            t + (u if again else 0.0) for t, u in zip(per[PLAIN], per[IPOPT], strict=True)
+        per[hybrid] = [
+            t + (u if again else 0.0) for t, u in zip(per[plain], per[IPOPT], strict=True)
         ]
         best = {}
         for name, (X, st) in last.items():
@@ -141,9 +160,9 @@ def main() -> None:
         for name in best:
             gap_ipopt[name].append(best[name] - best[IPOPT])
     print(
-        f"MOO2 weighted step NLP of the GradientPlanner paper loop, seed 0: steps "
-        f"{steps[0]}..{steps[-1]} every {a.every} ({len(steps)} steps); {n} copies per call; "
-        f"median of {a.repeats} calls per step and solver, the solvers taking turns"
+        f"{objective.upper()} weighted step NLP of the GradientPlanner paper loop, seed 0: steps "
+        f"{steps[0]}..{steps[-1]} every {every} ({len(steps)} steps); {n} copies per call; "
+        f"median of {repeats} calls per step and solver, the solvers taking turns"
     )
     print(
         f"J: the weighted value of the best feasible copy; 'grid': the best feasible point of "
@@ -156,7 +175,7 @@ def main() -> None:
         print(
             f"  time per call median {np.median(t):6.3f} ms  p95 {np.percentile(t, 95):6.3f} ms"
             f"  iterations median {statistics.median(iters[name]):g}"
-            + (" (of the last solver called)" if name == HYBRID else "")
+            + (" (of the last solver called)" if name == hybrid else "")
         )
         print(f"  statuses {dict(statuses[name])}")
         print(
@@ -172,8 +191,6 @@ def main() -> None:
         f"\ngood enough (never worse than the grid by more than {WORSE:g}): "
         f"{', '.join(good) or 'none'}"
     )
-    loops(a.loops)
-    fronts()
 
 
 def loops(repeats: int) -> None:

@@ -140,7 +140,8 @@ def test_weighted_no_worse_than_41_grid(short_run, objective, steps):
 
 
 @pytest.mark.parametrize(
-    "objective, solver", [("separation", "ipopt"), ("fisher", "ipopt"), ("separation", "sqp")]
+    "objective, solver",
+    [("separation", "ipopt"), ("fisher", "ipopt"), ("separation", "sqp"), ("fisher", "sqp")],
 )
 def test_epsilon_front_within_igd_001_of_grid_reference(short_run, objective, solver):
     states = states_from_run(short_run, [0, 30, 59])
@@ -155,9 +156,10 @@ def test_epsilon_front_within_igd_001_of_grid_reference(short_run, objective, so
         assert isinstance(r["sqp_retries"], int) and 0 <= r["sqp_retries"] <= limit
     if solver == "sqp":
         # found by review: the rows' count could stay 0, or every call be retried (SQP's own
-        # answers never used), and the loop above still pass. Measured: 10 of 209 retried
+        # answers never used), and the loop above still pass. Measured: MOO2 10 of 209
+        # retried; MOO3 (L-BFGS) a few, where the exact Hessian had most of them retried
         retried, calls = sum(r["sqp_retries"] for r in rows), sum(r["ipopt_calls"] for r in rows)
-        assert 0 < retried < calls / 4, (retried, calls)
+        assert (0 if objective == "fisher" else 1) <= retried < calls / 4, (retried, calls)
 
 
 def test_one_point_moo3_front_is_scored_on_the_feasible_range():
@@ -587,7 +589,7 @@ def test_a_copy_of_a_planner_has_its_own_warm_starts_and_stats():
 def test_sqp_solver_reaches_the_grids_optimum_and_retries_with_ipopt(
     short_run, objective, steps, capfd
 ):
-    # solver="sqp": SQP first, IPOPT again where it does not succeed (MOO3: most steps)
+    # solver="sqp": SQP first, IPOPT again where it does not succeed
     planner = GradientPlanner(objective, solver="sqp")
     assert planner.describe()["solver"] == "sqp"
     retries = 0
@@ -613,12 +615,10 @@ def test_sqp_solver_reaches_the_grids_optimum_and_retries_with_ipopt(
     assert planner.stats["solves"] == len(steps)
     out, err = capfd.readouterr()
     assert out == "" and err == ""  # SQP and qrqp print nothing
-    if objective == "fisher":
-        assert retries >= 1  # the retry path was taken (most MOO3 SQP calls fail)
-    else:
-        # found by review: a planner that retried every call (SQP's answer never used) passed
-        # all of the above; on MOO2 SQP's own answer is the one used on most steps (4 of 5)
-        assert retries < len(steps) / 2, retries
+    # found by review: a planner that retried every call (SQP's answer never used) passed all
+    # of the above; SQP's own answer is the one used on most steps (MOO2 4 of 5; MOO3, with
+    # L-BFGS, 3 of 3, where with the exact Hessian it was retried on most steps)
+    assert retries < len(steps) / 2, retries
 
 
 def test_a_failed_sqp_call_is_solved_again_by_ipopt(short_run):
@@ -674,6 +674,11 @@ def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them():
     for key in ("hessian_approximation", "ipopt.hessian_approximation"):
         assert sqp_options(ipopt_options={key: "limited-memory"}) == lbfgs
     assert GradientPlanner("mmd", solver="sqp").model(SC).sqp_options == lbfgs
+    # MOO3: IPOPT's exact Hessian, SQP's L-BFGS (with the exact one SQP stalls on MOO3)
+    for ipopt_options in (None, {"hessian_approximation": "exact"}):
+        moo3 = GradientPlanner("fisher", solver="sqp", ipopt_options=ipopt_options).model(SC)
+        assert moo3.sqp_options == lbfgs
+        assert moo3.ipopt_options.get("hessian_approximation", "exact") == "exact"
     exact = {"ipopt.hessian_approximation": "exact"}
     assert (
         "hessian_approximation"

@@ -111,7 +111,7 @@ active-set QP solver qrqp (built into CasADi's wheels), no convexification (sqpm
 default; the convexified variants hit the iteration limit on 76-267 of 300 MOO2 steps and
 still reached worse optima: ``python benchmarks/casadi_solvers.py``); the planner adds
 IPOPT's ``max_iter``, ``tol`` (as ``tol_pr`` and ``tol_du``) and, where it is L-BFGS, its
-``hessian_approximation``."""
+``hessian_approximation``; on MOO3 SQP always takes L-BFGS (`GradientPlanner`)."""
 
 DEGENERATE_RTOL = 1e-8
 """A payoff-table range below DEGENERATE_RTOL max(1, |f*|) counts as a one-point front."""
@@ -585,17 +585,20 @@ class GradientPlanner:
     IPOPT call (separable objective, block-diagonal KKT system).
 
     ``solver="sqp"``: each NLP call goes first to CasADi's SQP (``sqpmethod`` with its active-set QP
-    solver qrqp, `SQP_OPTIONS`, the exact Hessian or, where IPOPT uses it, L-BFGS; the same
-    ``max_iter`` and ``tol``), and again to IPOPT, from the same starts, when SQP does not
+    solver qrqp, `SQP_OPTIONS`, the exact Hessian or, where IPOPT uses it and on MOO3, L-BFGS;
+    the same ``max_iter`` and ``tol``), and again to IPOPT, from the same starts, when SQP does not
     return "Solve_Succeeded" (``Plan.info["sqp_retries"]``; the time, iterations and evaluations
     are both calls'; ``statuses`` holds the status of the call whose result is used, SQP's or,
     after a retry, IPOPT's, and ``sqp_statuses`` SQP's own). IPOPT's ``max_iter``, ``tol`` and
     L-BFGS (``ipopt_options``' included) are SQP's too; IPOPT's other options are not. It pays
     off on MOO2: on the 300-step paper loop's step problems (without warm multipliers), SQP is
-    ~8x cheaper per call than IPOPT, retries 12 of 300, and its best copy is never worse than a
+    ~9x cheaper per call than IPOPT, retries 12 of 300, and its best copy is never worse than a
     201 x 201 grid's best by more than 2e-5 in the weighted value; in the loop itself it is
-    ~2.4x cheaper per step and retries 7 (``python benchmarks/casadi_solvers.py``). On MOO3
-    most SQP calls fail (and are solved again), on MOO1 (L-BFGS) it is slower: use it for MOO2.
+    ~2.7x cheaper per step and retries 7 (``python benchmarks/casadi_solvers.py``). On MOO3,
+    where with the exact Hessian SQP stalls on 3/4 of the calls (and is slower than IPOPT
+    alone), L-BFGS makes it ~5.7x cheaper per call and ~3.3x per step, with 12 retries in the
+    loop; its best copy was worse than IPOPT's on 1 of the 300 step problems (a local optimum
+    1.1e-3 worse in the weighted value). On MOO1 (L-BFGS, as IPOPT) it is slower.
     Its controls are other optima or the same ones to its tolerance, so the runs differ from
     IPOPT's. ``Plan.n_evals`` counts IPOPT's objective evaluations (``n_call_nlp_f``) and
     SQP's joint objective-and-constraint ones (``n_call_nlp_fg``), not the same quantity.
@@ -765,8 +768,14 @@ class GradientPlanner:
                 "tol_pr": tol,
                 "tol_du": tol,
             }
-            if eff.get("ipopt.hessian_approximation") == "limited-memory":
-                sqp["hessian_approximation"] = "limited-memory"  # as IPOPT's, for MOO1
+            if (
+                eff.get("ipopt.hessian_approximation") == "limited-memory"  # as IPOPT's: MOO1
+                or self.objective == "fisher"
+            ):
+                # MOO3: with the exact Hessian (indefinite) qrqp's steps stall, and SQP ends
+                # in "Search_Direction_Becomes_Too_Small" on ~3/4 of the loop's calls; with
+                # L-BFGS it succeeds on 287 of 300 (benchmarks/casadi_solvers.py)
+                sqp["hessian_approximation"] = "limited-memory"
             self._model = StepModel(scenario, self.objective, ipopt_options=opts, sqp_options=sqp)
         return self._model
 
