@@ -687,3 +687,17 @@ def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them():
     # the StepModel's positional parameters before sqp_options keep their meaning
     model = StepModel(SC, "separation", None, 1e6, 50.0, 1e-16, 40)
     assert (model.j_cap, model.series_tol, model.p_max, model.sqp_options) == (50.0, 1e-16, 40, {})
+
+
+@pytest.mark.parametrize("solver, key", [("ipopt", "n_call_nlp_f"), ("sqp", "n_call_nlp_fg")])
+def test_plan_n_evals_counts_the_solver_calls_objective_values(short_run, solver, key):
+    # one weighted step (grid normalisation): one NLP call, whose solver keeps its stats
+    st = states_from_run(short_run, [30])[0]
+    planner = GradientPlanner("moo2", warm_start=False, solver=solver)
+    plan = planner.plan(st)
+    model, n = planner.model(SC), len(planner.spread_starts(SC))
+    expected = model.solver(n, True, "sqpmethod" if solver == "sqp" else "ipopt").stats()[key]
+    if plan.info["sqp_retries"]:  # SQP's and then IPOPT's
+        expected += model.solver(n).stats()["n_call_nlp_f"]
+    assert plan.n_evals == expected > 0
+    assert len(plan.info["statuses"]) == 1  # one call, so the stats above are its own

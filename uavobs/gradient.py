@@ -600,8 +600,11 @@ class GradientPlanner:
     loop; its best copy was worse than IPOPT's on 1 of the 300 step problems (a local optimum
     1.1e-3 worse in the weighted value). On MOO1 (L-BFGS, as IPOPT) it is slower.
     Its controls are other optima or the same ones to its tolerance, so the runs differ from
-    IPOPT's. ``Plan.n_evals`` counts IPOPT's objective evaluations (``n_call_nlp_f``) and
-    SQP's joint objective-and-constraint ones (``n_call_nlp_fg``), not the same quantity.
+    IPOPT's. ``Plan.n_evals`` counts the solver calls' evaluations of the objective value (each
+    over all copies of the call): IPOPT's ``n_call_nlp_f`` and SQP's ``n_call_nlp_fg``, which
+    evaluates the constraints with it (IPOPT counts its ``g`` calls apart, as many); neither
+    count includes the derivative calls (IPOPT's ``grad_f``, SQP's ``jac_fg``) or the numpy
+    grid's points.
 
     Every IPOPT call whose status is not in ``SUCCESS_STATUSES`` counts as a failure and
     is recovered from. ``weighted``: the best feasible point (in the weighted objective)
