@@ -2,6 +2,7 @@ import csv
 import re
 
 import numpy as np
+import pytest
 
 from uavobs import Scenario
 from uavobs.reproduce import PAPER_TABLE5, mc_stats, paired_shift, paired_test, reproduce
@@ -339,7 +340,17 @@ def test_map_colorbar_is_washed_out_where_the_cells_are():
     plt.close(fig)
     fig = plot_observability_maps([_map()], vmax=1.0)  # nothing above 1 on the bar: no veil
     assert not [p for p in fig.axes[-1].patches if p.get_facecolor()[:3] == (1.0, 1.0, 1.0)]
+    # ... but its arrow (J-hat above 1: all unobservable) is washed out as those cells are
+    np.testing.assert_allclose(fig.axes[0].images[0].get_cmap().get_over(), 0.15 * top + 0.85)
     plt.close(fig)
+    # below 1 the arrow also stands for observable cells (vmax < J-hat < 1): the top colour
+    fig = plot_observability_maps([_map()], vmax=0.5)
+    np.testing.assert_allclose(fig.axes[0].images[0].get_cmap().get_over(), top)
+    plt.close(fig)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=r"vmax: must be a finite number > 0"):
+            plot_observability_maps([_map()], vmax=bad)
+    assert plt.get_fignums() == []
 
 
 def test_several_maps_keep_their_titles_and_labels_inside_the_figure():
@@ -382,7 +393,15 @@ def test_estimation_figure_says_when_j_hat_was_not_computed():
     xlim = fig.axes[3].get_xlim()
     plt.close(fig)
     assert any("not finite" in t and f"{r.n_steps} of {r.n_steps}" in t for t in texts)
-    assert xlim == (r.time[0], r.time[-1])
+    # the whole time axis with matplotlib's margin (found before: a marker on the last step
+    # was cut in half by an axis ending there)
+    pad = plt.rcParams["axes.xmargin"] * (r.time[-1] - r.time[0])
+    assert pad > 0 and xlim == pytest.approx((r.time[0] - pad, r.time[-1] + pad))
+    fig = plot_estimation(_with(r, j_hat=np.r_[np.full(r.n_steps - 1, np.nan), 2.0]))
+    (line,) = fig.axes[3].get_lines()[:1]
+    assert list(line.get_markevery()) == [r.n_steps - 1]  # the last step's marker, drawn whole
+    assert fig.axes[3].get_xlim()[1] > r.time[-1]
+    plt.close(fig)
 
 
 def test_comparison_not_log_where_a_panel_has_nothing_positive_and_says_no_j_hat():

@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
+from uavobs._checks import check_real
 from uavobs.observability import ObservabilityMap
 
 if TYPE_CHECKING:
@@ -123,13 +124,15 @@ def plot_observability_maps(maps: Sequence[ObservabilityMap], vmax: float = 5.0)
     n = len(maps)
     if n == 0:
         raise ValueError("maps: need at least one ObservabilityMap")
+    vmax = check_real("vmax", vmax, 0.0, low_open=True)
     # "compressed": the layout for fixed-aspect axes with a shared colorbar (constrained
     # layout left the titles and x labels of 2 or more maps outside the figure)
     fig, axes = _subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False, layout="compressed")
     im = None
     cmap = plt.get_cmap("viridis")
-    if vmax > 1.0:
-        # the colorbar's arrow (above vmax: unobservable) as the cells show it, washed out
+    if vmax >= 1.0:
+        # the colorbar's arrow (above vmax >= 1: unobservable) as the cells show it, washed
+        # out; below 1 it stays the top colour, which cells with vmax < J-hat < 1 show
         r, g, b, alpha = (0.15 * np.asarray(cmap(1.0)) + 0.85).tolist()
         cmap = cmap.with_extremes(over=(r, g, b, alpha))
     for ax, mp in zip(axes[0], maps, strict=True):
@@ -257,7 +260,11 @@ def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
     n_bad = int(np.sum(~np.isfinite(j)))
     if n_bad:  # a planner that does not compute J-hat reports NaN: say so, not a bare panel
         _note(ax[1, 1], f"$\\hat J$ not finite (not computed?) on {n_bad} of {j.size} steps")
-        ax[1, 1].set_xlim(run.time[0], run.time[-1])
+        # the whole time axis, with matplotlib's own margin: a marker on the last step (a
+        # value after a NaN) is drawn whole, not cut in half by the axis' edge
+        t0, t1 = float(run.time[0]), float(run.time[-1])
+        pad = plt.rcParams["axes.xmargin"] * (t1 - t0) if t1 > t0 else 0.5
+        ax[1, 1].set_xlim(t0 - pad, t1 + pad)
     ax[1, 1].set_xlabel("t [s]")
     ax[1, 1].set_ylabel(r"$\hat J$")
     ax[1, 1].set_title("(d) distributional observability")
