@@ -18,7 +18,7 @@ counts as good enough only if it is never worse than that grid's best by more th
 
 Then the closed loops themselves (issue 5's target: a median <= 3 ms per MOO2 weighted
 step): ``GradientPlanner("moo2")`` against ``GradientPlanner("moo2", solver="sqp")``, the
-two alternating, ``--loops`` loops each, and one loop each on MOO3 and (40 steps) MOO1;
+two alternating, ``--loops`` loops each, as many on MOO3, and one each (40 steps) on MOO1;
 and the epsilon-constraint fronts of either solver (MOO2, MOO3) against the grid reference
 on the 10 step problems of ``bench_gradient.py``'s section 2. Last, the per-call comparison
 on the MOO3 loop's step problems: IPOPT, the planner's SQP (L-BFGS on MOO3) and SQP with the
@@ -197,12 +197,12 @@ def loops(repeats: int) -> None:
     """The closed loops: GradientPlanner(obj) against GradientPlanner(obj, solver="sqp")."""
     print(
         f"\n## 2. the 300-step paper loop, seed 0: solver='ipopt' (the default) against "
-        f"solver='sqp', alternating, {repeats} loops each (MOO3: 1; MOO1: 1 of 40 steps); "
+        f"solver='sqp', alternating, {repeats} loops each (MOO1: 1 of 40 steps); "
         "per-step planner time "
         "(Run.step_time) median over the loop, then the median over the loops"
     )
     sc = Scenario.paper()
-    for objective, n, steps in (("moo2", repeats, None), ("moo3", 1, None), ("moo1", 1, 40)):
+    for objective, n, steps in (("moo2", repeats, None), ("moo3", repeats, None), ("moo1", 1, 40)):
         res: dict[str, list] = {"ipopt": [], "sqp": []}
         for _ in range(n):
             for solver in res:

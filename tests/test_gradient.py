@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from uavobs import Scenario
-from uavobs.gradient import GradientPlanner, StepModel, epsilon_front
+from uavobs.gradient import SOLVERS, GradientPlanner, StepModel, epsilon_front
 from uavobs.gradient_checks import front_quality, local_optima_rate, states_from_run
 from uavobs.observability import kappa_threshold
 from uavobs.planners import GridPlanner, Planner, control_grid
@@ -630,6 +630,10 @@ def test_a_failed_sqp_call_is_solved_again_by_ipopt(short_run):
     assert plan.info["sqp_retries"] == 1 and plan.info["solver_failures"] == 0
     assert plan.info["statuses"] == ["Solve_Succeeded"]  # IPOPT's, after SQP's failure
     assert plan.info["iterations"][0] == ref.info["iterations"][0] + 1  # SQP's 1 added
+    # and its evaluations (n_evals: both calls'; the new n_evals test's step is not retried)
+    n = len(planner.spread_starts(SC))
+    sqp_fg = planner.model(SC).solver(n, True, "sqpmethod").stats()["n_call_nlp_fg"]
+    assert plan.n_evals == ref.n_evals + sqp_fg and sqp_fg > 0
     np.testing.assert_array_equal(plan.control, ref.control)  # IPOPT's from the same starts
     # both fail (max_iter=1 for IPOPT too): a counted failure, recovered as IPOPT's is
     both = GradientPlanner("moo2", warm_start=False, solver="sqp", max_iter=1).plan(st)
@@ -674,6 +678,20 @@ def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them():
     for key in ("hessian_approximation", "ipopt.hessian_approximation"):
         assert sqp_options(ipopt_options={key: "limited-memory"}) == lbfgs
     assert GradientPlanner("mmd", solver="sqp").model(SC).sqp_options == lbfgs
+    # the run record says which Hessian SQP takes (and nothing of SQP for IPOPT alone)
+    hessians = {
+        (objective, solver): GradientPlanner(objective, solver=solver).describe().get("sqp_hessian")
+        for objective in ("separation", "fisher", "mmd")
+        for solver in SOLVERS
+    }
+    assert hessians == {
+        ("separation", "ipopt"): None,
+        ("fisher", "ipopt"): None,
+        ("mmd", "ipopt"): None,
+        ("separation", "sqp"): "exact",
+        ("fisher", "sqp"): "limited-memory",
+        ("mmd", "sqp"): "limited-memory",
+    }
     # MOO3: IPOPT's exact Hessian, SQP's L-BFGS (with the exact one SQP stalls on MOO3)
     for ipopt_options in (None, {"hessian_approximation": "exact"}):
         moo3 = GradientPlanner("fisher", solver="sqp", ipopt_options=ipopt_options).model(SC)
@@ -697,7 +715,7 @@ def test_plan_n_evals_counts_the_solver_calls_objective_values(short_run, solver
     plan = planner.plan(st)
     model, n = planner.model(SC), len(planner.spread_starts(SC))
     expected = model.solver(n, True, "sqpmethod" if solver == "sqp" else "ipopt").stats()[key]
-    if plan.info["sqp_retries"]:  # SQP's and then IPOPT's
-        expected += model.solver(n).stats()["n_call_nlp_f"]
+    # not retried here (a retry's sum of both counts: test_a_failed_sqp_call_...)
+    assert plan.info["sqp_retries"] == 0
     assert plan.n_evals == expected > 0
     assert len(plan.info["statuses"]) == 1  # one call, so the stats above are its own

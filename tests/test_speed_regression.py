@@ -233,5 +233,5 @@ def test_sqp_gradient_planner_is_cheaper_than_ipopt_on_moo2():
             run = simulate(sc, GradientPlanner("moo2", solver=solver), seed=0, steps=40)
             t[solver] = float(np.median(run.step_time))
         ratios.append(t["ipopt"] / t["sqp"])
-    # measured 2.4x per step over the 300-step loop (benchmarks/casadi_solvers.py), ~2.9x here
+    # measured 2.4-3.2x per step over the 300-step loop (benchmarks/casadi_solvers.py), ~2.9x here
     assert np.median(ratios) >= 1.5, ratios

@@ -111,7 +111,8 @@ active-set QP solver qrqp (built into CasADi's wheels), no convexification (sqpm
 default; the convexified variants hit the iteration limit on 76-267 of 300 MOO2 steps and
 still reached worse optima: ``python benchmarks/casadi_solvers.py``); the planner adds
 IPOPT's ``max_iter``, ``tol`` (as ``tol_pr`` and ``tol_du``) and, where it is L-BFGS, its
-``hessian_approximation``; on MOO3 SQP always takes L-BFGS (`GradientPlanner`)."""
+``hessian_approximation``; on MOO3 SQP takes L-BFGS whatever IPOPT's Hessian
+(`GradientPlanner`; the min-f1 payoff calls excepted: the exact Hessian, as IPOPT's)."""
 
 DEGENERATE_RTOL = 1e-8
 """A payoff-table range below DEGENERATE_RTOL max(1, |f*|) counts as a one-point front."""
@@ -590,15 +591,18 @@ class GradientPlanner:
     return "Solve_Succeeded" (``Plan.info["sqp_retries"]``; the time, iterations and evaluations
     are both calls'; ``statuses`` holds the status of the call whose result is used, SQP's or,
     after a retry, IPOPT's, and ``sqp_statuses`` SQP's own). IPOPT's ``max_iter``, ``tol`` and
-    L-BFGS (``ipopt_options``' included) are SQP's too; IPOPT's other options are not. It pays
+    L-BFGS (``ipopt_options``' included) are SQP's too; IPOPT's other options are not (nor, on
+    MOO3, ``hessian_approximation="exact"``: SQP keeps L-BFGS there). It pays
     off on MOO2: on the 300-step paper loop's step problems (without warm multipliers), SQP is
     ~9x cheaper per call than IPOPT, retries 12 of 300, and its best copy is never worse than a
     201 x 201 grid's best by more than 2e-5 in the weighted value; in the loop itself it is
-    ~2.7x cheaper per step and retries 7 (``python benchmarks/casadi_solvers.py``). On MOO3,
-    where with the exact Hessian SQP stalls on 3/4 of the calls (and is slower than IPOPT
-    alone), L-BFGS makes it ~5.7x cheaper per call and ~3.3x per step, with 12 retries in the
-    loop; its best copy was worse than IPOPT's on 1 of the 300 step problems (a local optimum
-    1.1e-3 worse in the weighted value). On MOO1 (L-BFGS, as IPOPT) it is slower.
+    2.4-3.2x cheaper per step (three runs) and retries 7 (``python
+    benchmarks/casadi_solvers.py``). On MOO3, where with the exact Hessian SQP stalls on 3/4
+    of the calls (and, with the IPOPT retries, is slower than IPOPT alone), L-BFGS makes it
+    ~5.6x cheaper per call and ~2.4x per step (the median of 5 alternating loops each), with
+    12 retries in the loop; its best copy was worse than IPOPT's on 1 of the 300 step
+    problems (a local optimum 1.1e-3 worse in the weighted value). On MOO1 (L-BFGS, as IPOPT)
+    it is slower.
     Its controls are other optima or the same ones to its tolerance, so the runs differ from
     IPOPT's. ``Plan.n_evals`` counts the solver calls' evaluations of the objective value (each
     over all copies of the call): IPOPT's ``n_call_nlp_f`` and SQP's ``n_call_nlp_fg``, which
@@ -732,6 +736,13 @@ class GradientPlanner:
             "normalization": self.normalization,
             "norm_grid": self.norm_grid,
             "ipopt_options": dict(self.ipopt_options),
+            # solver="sqp": the Hessian SQP takes (L-BFGS on MOO3 whatever IPOPT's), as the
+            # runs depend on it; a record without this key is older: SQP's Hessian was IPOPT's
+            **(
+                {"sqp_hessian": self._solver_options()[1].get("hessian_approximation", "exact")}
+                if self.solver == "sqp"
+                else {}
+            ),
         }
 
     def __getstate__(self) -> dict[str, Any]:
@@ -756,31 +767,32 @@ class GradientPlanner:
     def model(self, scenario: Scenario) -> StepModel:
         """The CasADi model for ``scenario`` (built on first use, rebuilt if it changes)."""
         if self._model is None or self._model.scenario != scenario:
-            opts: dict[str, Any] = {"max_iter": self.max_iter, "tol": self.tol}
-            if self.objective == "mmd":
-                # the exact Hessian of the 15k-term kernel sum costs ~4x its gradient, and
-                # L-BFGS reaches the same optima in ~1.5x the iterations: 3x faster overall
-                opts["hessian_approximation"] = "limited-memory"
-            opts.update(self.ipopt_options)
-            # SQP's limits and Hessian are IPOPT's as the solver gets them (ipopt_options'
-            # max_iter, tol, hessian_approximation included, with or without "ipopt.")
-            eff = _nlpsol_options(opts)
-            tol = float(eff["ipopt.tol"])
-            sqp: dict[str, Any] = {
-                "max_iter": int(eff["ipopt.max_iter"]),
-                "tol_pr": tol,
-                "tol_du": tol,
-            }
-            if (
-                eff.get("ipopt.hessian_approximation") == "limited-memory"  # as IPOPT's: MOO1
-                or self.objective == "fisher"
-            ):
-                # MOO3: with the exact Hessian (indefinite) qrqp's steps stall, and SQP ends
-                # in "Search_Direction_Becomes_Too_Small" on ~3/4 of the loop's calls; with
-                # L-BFGS it succeeds on 287 of 300 (benchmarks/casadi_solvers.py)
-                sqp["hessian_approximation"] = "limited-memory"
+            opts, sqp = self._solver_options()
             self._model = StepModel(scenario, self.objective, ipopt_options=opts, sqp_options=sqp)
         return self._model
+
+    def _solver_options(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        """IPOPT's options (the planner's, then ``ipopt_options``) and SQP's limits and Hessian."""
+        opts: dict[str, Any] = {"max_iter": self.max_iter, "tol": self.tol}
+        if self.objective == "mmd":
+            # the exact Hessian of the 15k-term kernel sum costs ~4x its gradient, and
+            # L-BFGS reaches the same optima in ~1.5x the iterations: 3x faster overall
+            opts["hessian_approximation"] = "limited-memory"
+        opts.update(self.ipopt_options)
+        # SQP's limits and Hessian are IPOPT's as the solver gets them (ipopt_options'
+        # max_iter, tol, hessian_approximation included, with or without "ipopt.")
+        eff = _nlpsol_options(opts)
+        tol = float(eff["ipopt.tol"])
+        sqp: dict[str, Any] = {"max_iter": int(eff["ipopt.max_iter"]), "tol_pr": tol, "tol_du": tol}
+        if (
+            eff.get("ipopt.hessian_approximation") == "limited-memory"  # as IPOPT's: MOO1
+            or self.objective == "fisher"
+        ):
+            # MOO3: with the exact Hessian (indefinite) qrqp's steps stall, and SQP ends
+            # in "Search_Direction_Becomes_Too_Small" on ~3/4 of the loop's calls; with
+            # L-BFGS it succeeds on 287 of 300 (benchmarks/casadi_solvers.py)
+            sqp["hessian_approximation"] = "limited-memory"
+        return opts, sqp
 
     def spread_starts(self, scenario: Scenario) -> np.ndarray:
         """The spread starts (k, 2): mid speed, turn rates inside the bounds."""
