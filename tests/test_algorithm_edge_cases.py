@@ -664,3 +664,21 @@ def test_an_owned_copy_shares_no_array_but_the_config():
         assert not np.shares_memory(c.get(key), ind.get(key)), key
     ind.evaluated.add("dF")
     assert "dF" not in c.evaluated
+
+
+def test_a_fresh_registry_mopso_cd_pickles_plainly():
+    # found by review: pymoo 0.6.2's MOPSO_CD stores default_random_state(seed), a local
+    # function, as random_state until setup, so a fresh one (and a planner or a sweep spec
+    # holding it) refused plain pickle
+    import pickle
+
+    from uavobs.planners import ParetoPlanner
+
+    p = get_problem("bnh")
+    algo = get_algorithm("mopso_cd", pop_size=20)
+    assert algo.random_state is None
+    clone = pickle.loads(pickle.dumps(algo))
+    pickle.dumps(ParetoPlanner(get_algorithm("mopso_cd"), "moo1"))
+    a = minimize(p, algo, ("n_gen", 8), seed=3)
+    b = minimize(p, clone, ("n_gen", 8), seed=3)
+    np.testing.assert_array_equal(a.F, b.F)

@@ -108,9 +108,16 @@ class SeededMOPSO_CD(MOPSO_CD):
     pymoo 0.6.2 also adds every generation's infills to MOPSO_CD's ``archive`` (it shadows
     ``Algorithm.archive``), and ``Archive.add`` truncates an archive over its size with an
     *unseeded* ``RandomTruncation``; here that truncation draws from the algorithm's
-    ``random_state`` instead. Nothing else changes. (At module level, so that plain
-    ``pickle`` and multiprocessing can send it.)
+    ``random_state`` instead; and a fresh one pickles (pymoo's stores a local function as
+    its ``random_state`` until ``setup``). Nothing else changes. (At module level, so that
+    plain ``pickle`` and multiprocessing can send it.)
     """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # pymoo 0.6.2 stores default_random_state(seed), a decorator (a local function, so a
+        # fresh MOPSO_CD refuses plain pickle), where setup() puts the Generator it uses
+        self.random_state = None
 
     def __repr__(self) -> str:
         return f"SeededMOPSO_CD(pop_size={self.pop_size})"
