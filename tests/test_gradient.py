@@ -403,6 +403,12 @@ def test_payoff_skips_the_iterates_of_a_failed_call(short_run):
         ({"ipopt_options": {"bogus_option": 1}}, r"ipopt_options: .*No such IPOPT option: bogus"),
         ({"ipopt_options": {"mu_init": -1.0}}, r'ipopt_options: .*"-1" is not a valid setting'),
         ({"solver": "newton"}, r"solver: must be one of ipopt, sqp, got 'newton'"),
+        (
+            {"solver": "sqp", "sqp_hessian": "bfgs"},
+            r"sqp_hessian: must be one of exact, limited-memory \(or None: by objective\), "
+            r"got 'bfgs'",
+        ),
+        ({"sqp_hessian": "exact"}, r"sqp_hessian: only with solver='sqp', got solver='ipopt'"),
     ],
 )
 def test_gradient_planner_checks_its_settings_up_front(kwargs, message, capfd):
@@ -652,15 +658,17 @@ def test_the_sqp_planner_pickles_and_an_older_pickle_means_ipopt(short_run):
     old = GradientPlanner("moo2", warm_start=False)
     state = old.__getstate__()
     del state["solver"]
+    del state["sqp_hessian"]
     del state["stats"]["sqp_retries"]
     revived = GradientPlanner.__new__(GradientPlanner)
     revived.__setstate__(state)
     assert revived.solver == "ipopt" and revived.describe()["solver"] == "ipopt"
+    assert revived.sqp_hessian is None and repr(revived) == repr(old)
     revived.plan(st)
     assert revived.stats["sqp_retries"] == 0 and revived.stats["steps"] == 1
 
 
-def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them():
+def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them(short_run):
     # found by review: SQP took the planner's max_iter and tol even where ipopt_options gave
     # IPOPT others, and L-BFGS only when ipopt_options spelled it without "ipopt."
     def sqp_options(**kwargs):
@@ -692,6 +700,22 @@ def test_sqp_takes_ipopts_limits_and_hessian_as_ipopt_gets_them():
         ("fisher", "sqp"): "limited-memory",
         ("mmd", "sqp"): "limited-memory",
     }
+    # sqp_hessian: the user's choice over the rule (e.g. the exact Hessian on MOO3), recorded
+    for objective in ("separation", "fisher", "mmd"):
+        for hessian in ("exact", "limited-memory"):
+            gp = GradientPlanner(objective, solver="sqp", sqp_hessian=hessian)
+            assert gp.model(SC).sqp_options["hessian_approximation"] == hessian
+            assert gp.describe()["sqp_hessian"] == hessian
+            assert f"sqp_hessian={hessian!r}" in repr(gp)
+    assert "sqp_hessian" not in repr(GradientPlanner(solver="sqp"))
+    # measured on this run's first 60 steps (no warm start): the exact Hessian fails on 46, SQP's
+    # default L-BFGS on 8; at step 10 the first only
+    st = states_from_run(short_run, [10])[0]
+    exact = GradientPlanner("fisher", solver="sqp", sqp_hessian="exact", warm_start=False)
+    assert exact.plan(st).info["sqp_statuses"] != ["Solve_Succeeded"]
+    assert GradientPlanner("fisher", solver="sqp", warm_start=False).plan(st).info[
+        "sqp_statuses"
+    ] == ["Solve_Succeeded"]
     # MOO3: IPOPT's exact Hessian, SQP's L-BFGS (with the exact one SQP stalls on MOO3)
     for ipopt_options in (None, {"hessian_approximation": "exact"}):
         moo3 = GradientPlanner("fisher", solver="sqp", ipopt_options=ipopt_options).model(SC)

@@ -97,6 +97,9 @@ SOLVERS = ("ipopt", "sqp")
 """`GradientPlanner`'s ``solver`` values: IPOPT alone, or CasADi's SQP first (`SQP_OPTIONS`)
 with IPOPT from the same starts wherever the SQP call does not return "Solve_Succeeded"."""
 
+SQP_HESSIANS = ("exact", "limited-memory")
+"""`GradientPlanner`'s ``sqp_hessian`` values (CasADi sqpmethod's ``hessian_approximation``)."""
+
 SQP_OPTIONS: dict[str, Any] = {
     "qpsol": "qrqp",
     "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -592,7 +595,9 @@ class GradientPlanner:
     are both calls'; ``statuses`` holds the status of the call whose result is used, SQP's or,
     after a retry, IPOPT's, and ``sqp_statuses`` SQP's own). IPOPT's ``max_iter``, ``tol`` and
     L-BFGS (``ipopt_options``' included) are SQP's too; IPOPT's other options are not (nor, on
-    MOO3, ``hessian_approximation="exact"``: SQP keeps L-BFGS there). It pays
+    MOO3, ``hessian_approximation="exact"``: SQP keeps L-BFGS there). ``sqp_hessian``
+    (``"exact"`` or ``"limited-memory"``; only with ``solver="sqp"``) sets SQP's Hessian
+    instead of that rule (the min-f1 payoff calls keep the exact one). It pays
     off on MOO2: on the 300-step paper loop's step problems (without warm multipliers), SQP is
     ~9x cheaper per call than IPOPT, retries 12 of 300, and its best copy is never worse than a
     201 x 201 grid's best by more than 2e-5 in the weighted value; in the loop itself it is
@@ -641,10 +646,18 @@ class GradientPlanner:
         norm_grid: int = 11,
         ipopt_options: dict[str, Any] | None = None,
         solver: str = "ipopt",
+        sqp_hessian: str | None = None,
     ) -> None:
         objective = resolve_objective(objective)
         if solver not in SOLVERS:
             raise ValueError(f"solver: must be one of {', '.join(SOLVERS)}, got {solver!r}")
+        if sqp_hessian is not None and sqp_hessian not in SQP_HESSIANS:
+            raise ValueError(
+                f"sqp_hessian: must be one of {', '.join(SQP_HESSIANS)} (or None: by objective), "
+                f"got {sqp_hessian!r}"
+            )
+        if sqp_hessian is not None and solver != "sqp":
+            raise ValueError(f"sqp_hessian: only with solver='sqp', got solver={solver!r}")
         if method not in ("weighted", "epsilon"):
             raise ValueError(f"method: must be 'weighted' or 'epsilon', got {method!r}")
         if isinstance(starts, np.ndarray) and starts.ndim == 1:
@@ -708,6 +721,7 @@ class GradientPlanner:
         self.norm_grid = int(norm_grid)
         self.ipopt_options = dict(ipopt_options or {})
         self.solver = solver
+        self.sqp_hessian = sqp_hessian
         self._model: StepModel | None = None
         self._warm: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.stats = {"steps": 0, "solves": 0, "failures": 0, "fallbacks": 0, "sqp_retries": 0}
@@ -736,8 +750,9 @@ class GradientPlanner:
             "normalization": self.normalization,
             "norm_grid": self.norm_grid,
             "ipopt_options": dict(self.ipopt_options),
-            # solver="sqp": the Hessian SQP takes (L-BFGS on MOO3 whatever IPOPT's), as the
-            # runs depend on it; a record without this key is older: SQP's Hessian was IPOPT's
+            # solver="sqp": the Hessian SQP takes (sqp_hessian, or by default L-BFGS on MOO3
+            # whatever IPOPT's), as the runs depend on it; a record without this key is
+            # older: SQP's Hessian was IPOPT's
             **(
                 {"sqp_hessian": self._solver_options()[1].get("hessian_approximation", "exact")}
                 if self.solver == "sqp"
@@ -760,6 +775,7 @@ class GradientPlanner:
         self.__dict__.update(state)
         # a planner pickled before ``solver`` existed used IPOPT alone
         self.__dict__.setdefault("solver", "ipopt")
+        self.__dict__.setdefault("sqp_hessian", None)  # and before sqp_hessian: by objective
         self.stats.setdefault("sqp_retries", 0)
         self._lock = threading.Lock()
 
@@ -792,6 +808,8 @@ class GradientPlanner:
             # in "Search_Direction_Becomes_Too_Small" on ~3/4 of the loop's calls; with
             # L-BFGS it succeeds on 287 of 300 (benchmarks/casadi_solvers.py)
             sqp["hessian_approximation"] = "limited-memory"
+        if self.sqp_hessian is not None:  # the user's choice over the rule above
+            sqp["hessian_approximation"] = self.sqp_hessian
         return opts, sqp
 
     def spread_starts(self, scenario: Scenario) -> np.ndarray:
