@@ -424,6 +424,88 @@ print(sorted(r.planner["algorithm_kwargs"]["tag"] for r in runs.values()))
     assert done.stdout.strip() == "['swept', 'swept']"
 
 
+def _pip_can_build_here():
+    """Why pip cannot build a setuptools project offline in this environment, or None."""
+    import importlib.util
+    from importlib.metadata import PackageNotFoundError, version
+
+    if importlib.util.find_spec("pip") is None:
+        return "no pip in this environment"
+    try:
+        release = tuple(int(p) for p in version("setuptools").split(".")[:2])
+    except (PackageNotFoundError, ValueError):
+        return "no setuptools release to build with"
+    # bdist_wheel is setuptools' own from 70.1 on; before, it comes with `wheel`
+    if release < (70, 1) and importlib.util.find_spec("wheel") is None:
+        return f"setuptools {version('setuptools')} builds wheels only with `wheel` installed"
+    return None
+
+
+def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
+    # the plugin tests above write the .dist-info folders by hand; here setuptools builds
+    # one from the README's own TOML block and pip installs it (offline: no index, no build
+    # isolation), and a fresh process finds the name, runs it and records its source
+    import json
+    import os
+    import re
+    import subprocess
+    from pathlib import Path
+
+    why = _pip_can_build_here()
+    if why:
+        pytest.skip(why)
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    found = re.search(
+        r'```toml\n(\[project\.entry-points\."uavobs\.algorithms"\]\n.*?)```', readme, re.S
+    )
+    assert found, "README: no TOML block declaring the uavobs.algorithms entry point"
+    declared = found.group(1)
+    assert re.search(r'^myalgo = "mypackage\.module:build"', declared, re.M), declared
+    project = tmp_path / "project"
+    (project / "mypackage").mkdir(parents=True)
+    (project / "pyproject.toml").write_text(
+        '[build-system]\nrequires = ["setuptools>=61"]\nbuild-backend = "setuptools.build_meta"\n\n'
+        '[project]\nname = "uavobs-readme-plugin"\nversion = "0.3"\n\n'
+        f'{declared}\n[tool.setuptools]\npackages = ["mypackage"]\n',
+        encoding="utf-8",
+    )
+    (project / "mypackage" / "__init__.py").write_text("", encoding="utf-8")
+    (project / "mypackage" / "module.py").write_text(_PLUGIN_MODULE, encoding="utf-8")
+    site = tmp_path / "site"
+    pip = [sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+    pip += ["--no-deps", "--no-index", "--no-build-isolation", "--target", str(site)]
+    done = subprocess.run(
+        [*pip, str(project)], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    (info,) = site.glob("uavobs_readme_plugin-0.3.dist-info")
+    assert "[uavobs.algorithms]" in (info / "entry_points.txt").read_text(encoding="utf-8")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site), str(root), env.get("PYTHONPATH", "")])
+    out = tmp_path / "cli"
+    cmd = [sys.executable, "-m", "uavobs", "simulate", "--algorithm", "myalgo"]
+    cmd += ["--steps", "2", "--out", str(out), "--quiet"]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    record = json.loads((out / "run_moo1_myalgo_seed0.json").read_text(encoding="utf-8"))
+    assert record["planner"]["algorithm"] == "myalgo"
+    assert record["planner"]["algorithm_plugin"] == {
+        "entry_point": "mypackage.module:build",
+        "distribution": "uavobs-readme-plugin",
+        "version": "0.3",
+    }
+    probe = (
+        "from uavobs.algorithms import get_algorithm as g; a = g('myalgo', pop_size=8, tag='t');"
+    )
+    probe += " print(type(a).__name__, a.pop_size, a.plugin_tag)"
+    done = subprocess.run(
+        [sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["NSGA2", "8", "t"]
+
+
 def test_a_name_two_plugins_declare_is_taken_by_neither(plugins, tmp_path, monkeypatch):
     # review of 9a54a10: the plugin whose entry point sorted first took the name, so that
     # installing a second distribution changed what "myalgo" ran (with a warning only)
