@@ -23,6 +23,8 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import functools
+import itertools
+import math
 import os
 import platform
 import re
@@ -43,7 +45,7 @@ from pymoo.indicators.igd import IGD
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
-from scipy.stats import mannwhitneyu
+from scipy.stats import mannwhitneyu, rankdata
 
 from uavobs._io import atomic_write_files, atomic_write_text
 from uavobs.algorithms.registry import ALGORITHMS, get_algorithm
@@ -80,6 +82,8 @@ EQUAL_SIZE = 50
 HV_REF_POINT = (1.1, 1.1)
 """Hypervolume reference point in reference-normalised objectives (ideal 0, nadir 1)."""
 ALPHA = 0.05
+EXACT_MAX_SPLITS = 100_000
+"""Tied samples with at most this many splits (C(n_x + n_y, n_x)) get an exact permutation p."""
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "benchmarks" / "data"
 
@@ -107,10 +111,15 @@ class ProblemSpec:
 # 1000 points; where pymoo cannot give 1000 (ZDT3, MW1, C2DTLZ2 filter their candidates) or
 # its front is not the true one (SRN, MW3), a shipped 1000-point front is read instead
 # (``front_file``, from `benchmarks/make_reference_fronts.py`).
+_F1_UNIFORM = (
+    "pymoo's analytic front at f1 = linspace(0, 1, 1000): uniform in f1, not in arc length "
+    "as the shipped fronts, so the steep end f1 < 0.01 (6.8 % of the front's length in "
+    "normalised objectives) holds 1 % of the points and weighs that little in IGD"
+)
 PROBLEMS: dict[str, ProblemSpec] = {
     s.name: s
     for s in (
-        ProblemSpec("ZDT1", "zdt1", {}, lambda: {"n_pareto_points": N_FRONT}),
+        ProblemSpec("ZDT1", "zdt1", {}, lambda: {"n_pareto_points": N_FRONT}, _F1_UNIFORM),
         ProblemSpec("ZDT2", "zdt2", {}, lambda: {"n_pareto_points": N_FRONT}),
         ProblemSpec(
             "ZDT3",
@@ -122,7 +131,7 @@ PROBLEMS: dict[str, ProblemSpec] = {
             "asked for 1000 it gives 997)",
             "zdt3_front.csv",
         ),
-        ProblemSpec("ZDT4", "zdt4", {}, lambda: {"n_pareto_points": N_FRONT}),
+        ProblemSpec("ZDT4", "zdt4", {}, lambda: {"n_pareto_points": N_FRONT}, _F1_UNIFORM),
         ProblemSpec("ZDT6", "zdt6", {}, lambda: {"n_pareto_points": N_FRONT}),
         ProblemSpec("BNH", "bnh", {}, lambda: {"n_points": N_FRONT}),
         ProblemSpec(
@@ -376,12 +385,33 @@ def _run_in_worker(path: str, *args: Any) -> dict[str, Any]:
     return mod.run_one(*args)
 
 
+def _exact_rank_sum_p(x: np.ndarray, y: np.ndarray) -> float:
+    """Two-sided exact permutation p of the rank-sum U (mid-ranks for ties): the share of
+    all C(n_x + n_y, n_x) splits of the pooled sample whose U lies at least as far from its
+    null mean as the observed one."""
+    r = rankdata(np.concatenate([x, y]))  # inf ranks last; ties get their mid-rank
+    n = len(x)
+    centre = n * (n + 1) / 2.0 + n * len(y) / 2.0  # null mean of the rank sum of x
+    observed = abs(r[:n].sum() - centre)
+    splits = np.fromiter(
+        itertools.chain.from_iterable(itertools.combinations(range(len(r)), n)), dtype=np.intp
+    ).reshape(-1, n)
+    dev = np.abs(r[splits].sum(axis=1) - centre)
+    return float(np.mean(dev >= observed - 1e-9 * max(1.0, observed)))
+
+
 def rank_sum_vs(x: np.ndarray, y: np.ndarray, alpha: float = ALPHA) -> tuple[float, str]:
     """Two-sided Wilcoxon rank-sum (Mann-Whitney U) test of IGD samples x against y.
 
     NaN (a run without a feasible result) counts as worse than any finite IGD (+inf).
     Returns ``(p, sign)``: "+" if x is significantly *better* (smaller) than y at
     ``alpha``, "-" if significantly worse, "=" otherwise (and p = NaN if a sample is empty).
+
+    p is scipy's (``method="auto"``: exact for samples of at most 8 without ties, else the
+    normal approximation with tie and continuity corrections), except for tied samples of
+    at most 8 with at most `EXACT_MAX_SPLITS` splits: there scipy's normal approximation is
+    far from the truth (3 against 3 runs, each sample one repeated value: 0.047 where the
+    exact p is 0.1), and the exact permutation p over every split is used instead.
     """
     x = np.where(np.isnan(x), np.inf, np.asarray(x, dtype=float))
     y = np.where(np.isnan(y), np.inf, np.asarray(y, dtype=float))
@@ -389,6 +419,9 @@ def rank_sum_vs(x: np.ndarray, y: np.ndarray, alpha: float = ALPHA) -> tuple[flo
         return float("nan"), "="
     res = mannwhitneyu(x, y, alternative="two-sided")  # method "auto", see min_attainable_p
     p = float(res.pvalue)
+    tied = np.unique(np.concatenate([x, y])).size < len(x) + len(y)
+    if tied and min(len(x), len(y)) <= 8 and math.comb(len(x) + len(y), len(x)) <= EXACT_MAX_SPLITS:
+        p = _exact_rank_sum_p(x, y)
     if not (p < alpha):
         return p, "="
     # U of x below its null mean n_x n_y / 2 <=> x tends to be smaller (better IGD)
@@ -396,10 +429,12 @@ def rank_sum_vs(x: np.ndarray, y: np.ndarray, alpha: float = ALPHA) -> tuple[flo
 
 
 def min_attainable_p(n: int) -> float:
-    """Smallest p `rank_sum_vs` can give for two samples of n: those of fully separated samples.
+    """Smallest p `rank_sum_vs` can give for two samples of n without ties: those of fully
+    separated samples.
 
-    scipy's ``method="auto"`` uses the exact distribution for n <= 8 (then 2 / C(2n, n))
-    and the normal approximation with continuity correction above.
+    For n <= 8 the p is exact (scipy's exact distribution, or `rank_sum_vs`'s permutation
+    p with ties), 2 / C(2n, n), and no ties can lower it; above, scipy's normal
+    approximation with continuity correction, which ties can lower.
     """
     a = np.arange(n, dtype=float)
     return float(mannwhitneyu(a, a + n, alternative="two-sided").pvalue)
@@ -597,7 +632,10 @@ def render_markdown(
         "**IGD_paper** = `uavobs.metrics.igd_paper` (SPEC 9: sqrt of the sum of squared "
         "distances / |P*|, objectives normalised by the reference front's ideal and nadir); "
         "**GD_paper** = `uavobs.metrics.gd_paper`, the same sum from the result's points "
-        "(/ |P|). "
+        "(/ |P|), i.e. the RMS distance / sqrt(|P|): at equal distances it falls as "
+        "1/sqrt(|P|), so its cells compare results of different sizes (a 1-point result "
+        "on the front scores 0) and are no ranking; pymoo's GD (the mean distance, "
+        "`gd` in the CSV) does not depend on |P|. "
         f"**HV** = pymoo `HV` on the same normalised objectives, reference point "
         f"{HV_REF_POINT} (the exact ZDT1 front scores 0.877)."
     )
@@ -610,13 +648,19 @@ def render_markdown(
         f"difference. Raw runs: `{meta['csv_name']}`."
     )
     p_min = min_attainable_p(n_seeds)
-    L.append(
-        f"- With {n_seeds} seeds per algorithm and no ties the smallest attainable p is "
-        f"{p_min:.2g}"
-        + (f", so no sign can differ from **=** at {ALPHA}" if p_min >= ALPHA else "")
-        + "; tied values (several runs without a feasible result) lower it a little, as "
-        "scipy's normal approximation then corrects the variance for ties."
-    )
+    if n_seeds <= 8:
+        L.append(
+            f"- With {n_seeds} seeds per algorithm the smallest attainable p is {p_min:.2g} "
+            "(exact: scipy's exact distribution, or with tied values, e.g. several runs "
+            "without a feasible result, the exact permutation p over every split)"
+            + (f", so no sign can differ from **=** at {ALPHA}." if p_min >= ALPHA else ".")
+        )
+    else:
+        L.append(
+            f"- With {n_seeds} seeds per algorithm and no ties the smallest attainable p is "
+            f"{p_min:.2g}; tied values (several runs without a feasible result) lower it a "
+            "little, as scipy's normal approximation then corrects the variance for ties."
+        )
     L.append(
         f"- The signs are per cell at {ALPHA}, not corrected for the "
         f"{len(problems)} tests in each algorithm's column; the tally row with Holm's "

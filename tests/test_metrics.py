@@ -35,6 +35,13 @@ def test_gd_igd_paper_hand_computation():
     assert igd_paper(APX, REF) == pytest.approx(math.sqrt(0.42) / 3, rel=1e-14)
 
 
+def test_paper_forms_count_every_row_so_duplicates_lower_them():
+    """Documented (gd_paper, igd_paper): the sqrt-sum over |P| rewards repeated rows."""
+    assert gd_paper(np.vstack([APX, APX]), REF) == pytest.approx(GD_HAND / math.sqrt(2))
+    assert igd_paper(APX, np.vstack([REF, REF])) == pytest.approx(IGD_HAND / math.sqrt(2))
+    assert igd_paper(np.vstack([APX, APX]), REF) == pytest.approx(IGD_HAND)
+
+
 def test_normalised_by_reference_ideal_and_nadir():
     # scale objectives by (2, 10) and shift by (3, -1): the normalised metrics do not change
     s, o = np.array([2.0, 10.0]), np.array([3.0, -1.0])

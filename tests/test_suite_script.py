@@ -129,6 +129,44 @@ def test_rank_sum_sign_and_infeasible_runs(suite):
     assert sign_nan == "=" and (math.isnan(p_nan) or p_nan == 1.0)
 
 
+def test_rank_sum_small_tied_samples_get_the_exact_permutation_p(suite):
+    """scipy falls back to its normal approximation whenever there are ties; at 3 seeds
+    (--quick) that gave p = 0.047 ("+") for two samples each of one repeated value, where
+    every one of the C(6, 3) = 20 splits is equally likely and the exact p is 2 / 20."""
+    same_a, same_b = np.full(3, 0.6096), np.full(3, 0.7)
+    p, sign = suite.rank_sum_vs(same_a, same_b)
+    assert p == pytest.approx(0.1) and sign == "="
+    # all runs infeasible (NaN = +inf, tied) against three equal values: also exactly 0.1
+    assert suite.rank_sum_vs(np.full(3, np.nan), np.ones(3)) == (pytest.approx(0.1), "=")
+    # brute force over every split, 4 against 4 with ties between the samples
+    x, y = np.array([1.0, 1.0, 2.0, np.nan]), np.array([2.0, 3.0, 3.0, 3.0])
+    pooled = np.where(np.isnan(np.r_[x, y]), np.inf, np.r_[x, y])
+    from itertools import combinations
+
+    from scipy.stats import rankdata
+
+    r = rankdata(pooled)
+    dev = [abs(r[list(c)].sum() - 18.0) for c in combinations(range(8), 4)]
+    want = np.mean(np.array(dev) >= abs(r[:4].sum() - 18.0) - 1e-12)
+    assert suite.rank_sum_vs(x, y)[0] == pytest.approx(want)
+    # no ties, or 11 seeds: scipy's p as before
+    assert suite.rank_sum_vs(np.arange(3.0), np.arange(3.0) + 3)[0] == pytest.approx(0.1)
+    p11, s11 = suite.rank_sum_vs(np.full(11, np.nan), np.ones(11))
+    assert s11 == "-" and p11 < suite.min_attainable_p(11)
+
+
+def test_f1_uniform_reference_fronts_say_so(suite):
+    """ZDT1/ZDT4: pymoo's front is uniform in f1; the table's note records the share."""
+    f = suite.reference_front_for("zdt1")[0]
+    f = f[np.argsort(f[:, 0])]
+    step = np.linalg.norm(np.diff(f, axis=0), axis=1)
+    assert np.mean(f[:, 0] < 0.01) == pytest.approx(0.01)
+    # the steps starting below f1 = 0.01, in objectives that are already [0, 1]
+    assert step[f[:-1, 0] < 0.01].sum() / step.sum() == pytest.approx(0.068, abs=5e-4)
+    for p in ("zdt1", "zdt4"):
+        assert "6.8 %" in suite.PROBLEMS[p].front_note and "1 %" in suite.PROBLEMS[p].front_note
+
+
 def test_final_points_keeps_feasible_non_dominated(suite):
     problem = suite.make_problem("bnh")
     # BNH: (0, 5) violates (x1 - 5)^2 + x2^2 <= 25;
@@ -185,6 +223,8 @@ def test_equal_size_igd_in_rows_summary_and_markdown(suite, tiny_run):
     assert (summary.loc[summary["algorithm"] == "ncmowoa", "sign50"] == "=").all()
     assert "## Median pymoo IGD on at most 50 points" in md
     assert md.count("| **+/=/-** |") == 2
+    # the paper's GD falls as 1/sqrt(|P|): the table says so beside its column
+    assert "falls as 1/sqrt(|P|)" in md
 
 
 def test_write_atomic_replaces_without_leftovers(suite, tmp_path):

@@ -94,7 +94,9 @@ def gd_paper(F: ArrayLike, ref: ArrayLike, scale: ArrayLike | None = None) -> fl
 
     ``d_i`` is the Euclidean distance of approximation point ``F_i`` to its nearest point of
     the reference front ``ref``; dimensionless (normalised objective units; ``scale`` as in
-    ``normalize_by_reference``).
+    ``normalize_by_reference``). Every row of ``F`` counts: at equal distances the value
+    falls as 1/sqrt(|P|), so a point given k times divides its share by sqrt(k) (``F``
+    repeated twice scores GD / sqrt(2)). Pass distinct points (``np.unique(F, axis=0)``).
     """
     Fn, Rn = _normalized_pair(F, ref, scale)
     d = cdist(Fn, Rn).min(axis=1)
@@ -106,7 +108,8 @@ def igd_paper(F: ArrayLike, ref: ArrayLike, scale: ArrayLike | None = None) -> f
 
     ``dh_j`` is the Euclidean distance of reference point ``ref_j`` to its nearest point of
     the approximation ``F``; dimensionless (normalised objective units; ``scale`` as in
-    ``normalize_by_reference``).
+    ``normalize_by_reference``). Every row of ``ref`` counts (``ref`` repeated twice scores
+    IGD / sqrt(2)): pass a front of distinct points (``reference_front``).
     """
     Fn, Rn = _normalized_pair(F, ref, scale)
     d = cdist(Rn, Fn).min(axis=1)
@@ -142,7 +145,8 @@ def pymoo_indicators(
     only the part of each distance by which the approximation is worse counts, so an
     approximation point that dominates a reference point is 0 away from it).
     Keys: ``gd_paper``, ``igd_paper``, ``gd_pymoo``, ``igd_pymoo``, ``igdp_pymoo``, ``hv``,
-    ``n_points``, ``n_ref``.
+    ``n_points``, ``n_ref``. Duplicate rows are not removed; they change the paper's
+    sqrt-sum forms (see ``gd_paper``), so pass distinct points.
     """
     ref = _as_points(ref, "ref")
     F = _as_points(F, "F", ref.shape[1])
