@@ -682,3 +682,30 @@ def test_a_fresh_registry_mopso_cd_pickles_plainly():
     a = minimize(p, algo, ("n_gen", 8), seed=3)
     b = minimize(p, clone, ("n_gen", 8), seed=3)
     np.testing.assert_array_equal(a.F, b.F)
+
+
+def test_repr_names_tp_crowding_and_sampling_not_the_generation_counter():
+    # review: n_iter, crowding_func and sampling never appeared, and after a run the repr
+    # showed pymoo's generation counter as n_iter=6
+    from pymoo.operators.sampling.lhs import LHS
+
+    algos = [
+        (
+            NCMOWOA(pop_size=10, n_iter=4, crowding_func="mnn", sampling=LHS()),
+            "NCMOWOA(pop_size=10, n_iter=4, crowding_func='mnn', sampling=<LHS>)",
+        ),
+        (
+            MOPSO(pop_size=10, n_iter=4, sampling=LHS()),
+            "MOPSO(pop_size=10, repository_size=10, n_iter=4, sampling=<LHS>)",
+        ),
+        (
+            MOEDO(pop_size=10, n_iter=4, sampling=LHS()),
+            "MOEDO(pop_size=10, n_iter=4, sampling=<LHS>)",
+        ),
+        (NCMOWOA(pop_size=10), "NCMOWOA(pop_size=10)"),
+        (MOEDO(pop_size=10), "MOEDO(pop_size=10)"),
+    ]
+    for algo, text in algos:
+        assert repr(algo) == text
+        res = minimize(get_problem("zdt1", n_var=3), algo, ("n_gen", 3), seed=1)
+        assert repr(res.algorithm) == text  # a deep copy, run: the same settings

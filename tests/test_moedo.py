@@ -326,3 +326,36 @@ def test_eliminate_duplicates_keeps_the_winners_distinct(variant):
     assert n_distinct[True] == 40
     opt = runs[True].opt.get("X")
     assert len(np.unique(opt, axis=0)) == len(opt)
+
+
+def test_eliminate_duplicates_copies_keep_their_originals_rank():
+    # review: a copy that filled a place was ranked among the copies alone, so a copy of a
+    # dominated point could be stored as rank 0 and lead the winners into EDO's guide
+    from pymoo.core.callback import Callback
+    from pymoo.core.problem import Problem
+    from pymoo.operators.repair.rounding import RoundingRepair
+    from pymoo.operators.sampling.rnd import IntegerRandomSampling
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    class Grid(Problem):  # 16 distinct points for 20 winners: copies fill every generation
+        def __init__(self):
+            super().__init__(n_var=2, n_obj=2, xl=0, xu=3, vtype=int)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            out["F"] = np.column_stack([X[:, 0] + 0.1 * X[:, 1], 3 - X[:, 0] + 0.1 * X[:, 1]])
+
+    class Check(Callback):
+        def notify(self, algorithm):
+            F = algorithm.pop.get("F")
+            true = NonDominatedSorting().do(F, return_rank=True)[1]
+            np.testing.assert_array_equal(algorithm.pop.get("rank").astype(int), true)
+            assert np.all(np.diff(true) >= 0)  # winners best first
+
+    for seed in (1, 2, 3):
+        algo = MOEDO(
+            pop_size=20,
+            eliminate_duplicates=True,
+            sampling=IntegerRandomSampling(),
+            repair=RoundingRepair(),
+        )
+        minimize(Grid(), algo, ("n_gen", 10), seed=seed, callback=Check())

@@ -684,3 +684,52 @@ def test_unconstrained_first_iteration_can_empty_a_two_generation_run_as_documen
     assert r.X is not None and np.all(r.opt.get("feas"))
     # from 5 generations on the default recovers
     assert minimize(_HalfPlane(), NCMOWOA(pop_size=20), ("n_gen", 5), seed=1).X is not None
+
+
+def test_checkpoint_pickled_in_a_callback_sees_an_edit_between_ask_and_tell():
+    # review: a pickle taken inside pymoo's loop (a checkpoint callback) kept _in_next=True,
+    # so after loading, ask/tell trusted the cached archive and NCESS ranked an edited
+    # individual by its old F
+    from pymoo.core.callback import Callback
+
+    problem = get_problem("zdt1", n_var=4)
+
+    class Checkpoint(Callback):
+        def notify(self, algorithm):
+            if algorithm.n_gen == 4:
+                self.blob = dill.dumps(algorithm)
+
+    res = minimize(problem, NCMOWOA(pop_size=10), ("n_gen", 6), seed=1, callback=Checkpoint())
+    algo = dill.loads(res.algorithm.callback.blob)
+    assert "_in_next" not in algo.__dict__
+    pop = algo.ask()
+    Evaluator().eval(problem, pop)
+    algo.pop[0].set("X", np.zeros(4))
+    algo.pop[0].set("F", np.array([0.0, 1.0]))
+    algo.tell(infills=pop)
+    np.testing.assert_array_equal(algo._cache[2], algo.pop.get("F"))
+
+
+def test_eliminate_duplicates_copies_carry_their_originals_rank():
+    # review: copies that filled places had no rank (None) in res.pop
+    from pymoo.operators.repair.rounding import RoundingRepair
+    from pymoo.operators.sampling.rnd import IntegerRandomSampling
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+    class Grid(Problem):  # 16 distinct points for 20 whales
+        def __init__(self):
+            super().__init__(n_var=2, n_obj=2, xl=0, xu=3, vtype=int)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            out["F"] = np.column_stack([X[:, 0] + 0.1 * X[:, 1], 3 - X[:, 0] + 0.1 * X[:, 1]])
+
+    algo = NCMOWOA(
+        pop_size=20,
+        eliminate_duplicates=True,
+        sampling=IntegerRandomSampling(),
+        repair=RoundingRepair(),
+    )
+    pop = minimize(Grid(), algo, ("n_gen", 10), seed=1).pop
+    assert len(np.unique(pop.get("X"), axis=0)) < len(pop)
+    true = NonDominatedSorting().do(pop.get("F"), return_rank=True)[1]
+    np.testing.assert_array_equal(pop.get("rank").astype(int), true)

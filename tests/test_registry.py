@@ -641,3 +641,28 @@ def test_a_plugin_named_by_a_pareto_kind_of_any_form_is_in_the_fingerprint(plugi
         assert "algorithm_plugin" not in _planner_doc((("kind", kind), ("algorithm", "myalgo")))
     builtin = (("kind", "uavobs.planners:ParetoPlanner"), ("algorithm", "nsga2"))
     assert _planner_doc(builtin) == dict(builtin)
+
+
+@pytest.mark.parametrize("name", ["ncmowoa", "mopso", "moedo"])
+def test_explicit_n_iter_sets_the_registry_termination_as_the_class_does(name):
+    # review: get_algorithm(name, n_iter=4) ran the paper's 30 iterations, 26 of them with
+    # the schedule at its end (a = 0, no mutation, d = 0), where NCMOWOA(n_iter=4) runs 4
+    from pymoo.problems import get_problem
+
+    from uavobs.algorithms import MOEDO, MOPSO, NCMOWOA
+
+    problem = get_problem("zdt1", n_var=4)
+    res = minimize(problem, get_algorithm(name, pop_size=10, n_iter=4), seed=1)
+    cls = {"ncmowoa": NCMOWOA, "mopso": MOPSO, "moedo": MOEDO}[name]
+    own = minimize(problem, cls(pop_size=10, n_iter=4), seed=1)
+    assert res.algorithm.evaluator.n_eval == own.algorithm.evaluator.n_eval == 50
+    np.testing.assert_array_equal(res.F, own.F)
+    # a termination given with it, or to minimize, still wins
+    longer = get_algorithm(name, pop_size=10, n_iter=4, termination=("n_gen", 7))
+    assert minimize(problem, longer, seed=1).algorithm.evaluator.n_eval == 70
+    assert (
+        minimize(
+            problem, get_algorithm(name, pop_size=10, n_iter=4), ("n_gen", 3), seed=1
+        ).algorithm.evaluator.n_eval
+        == 30
+    )

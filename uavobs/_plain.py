@@ -93,7 +93,13 @@ def _same_value(a: Any, b: Any) -> bool:
     ):
         return False
     try:
-        return bool(np.array_equal(a, b)) if isinstance(a, np.ndarray) else bool(a == b)
+        if isinstance(a, np.ndarray):
+            return bool(np.array_equal(a, b))
+        if type(a).__eq__ is object.__eq__ and hasattr(a, "__dict__"):
+            # an object compared by identity (a pymoo Sampling): alike when its class and
+            # public settings are (a deep copy of the default is still the default)
+            return plain(a) == plain(b)
+        return bool(a == b)
     except Exception:
         return False
 
@@ -107,16 +113,27 @@ def _short_repr(value: Any, limit: int = 120) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def settings_repr(obj: Any, skip: tuple[str, ...] = ()) -> str:
+def settings_repr(
+    obj: Any, skip: tuple[str, ...] = (), values: dict[str, Any] | None = None
+) -> str:
     """``Class(name=value, ...)`` over the constructor's parameters that ``obj`` keeps as
-    attributes of the same name, leaving out those at their default (and ``skip``)."""
+    attributes of the same name, leaving out those at their default (and ``skip``).
+
+    ``values`` gives the setting of a parameter that ``obj`` keeps under another name (or
+    whose attribute of that name is something else, such as pymoo's generation counter
+    ``n_iter``); a value that is an object of the default's class with the same public
+    settings (`plain`) counts as the default."""
     parts = []
+    given = {} if values is None else values
     for name, p in inspect.signature(type(obj).__init__).parameters.items():
         if name == "self" or name in skip or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             continue
-        if not hasattr(obj, name):
+        if name in given:
+            value = given[name]
+        elif hasattr(obj, name):
+            value = getattr(obj, name)
+        else:
             continue
-        value = getattr(obj, name)
         if p.default is not p.empty and _same_value(value, p.default):
             continue
         if p.default is None and isinstance(value, dict | list | tuple) and not value:

@@ -30,3 +30,14 @@ def check_vector_problem(owner: str, problem: Any) -> None:
             "and this algorithm moves real vectors of n_var numbers within xl/xu; use pymoo's "
             "MixedVariableGA, or give the problem n_var, xl, xu (integers: RoundingRepair())"
         )
+
+
+def sampling_setting(initialization: Any, default: Any) -> Any:
+    """The ``sampling`` an algorithm was built with, for its repr: ``default`` (the
+    constructor's own default, None or pymoo's ``FloatRandomSampling()``) when the
+    initialization holds a plain ``FloatRandomSampling``, else what it holds (a sampling
+    object, an array or a Population)."""
+    from pymoo.operators.sampling.rnd import FloatRandomSampling
+
+    sampling = getattr(initialization, "sampling", None)
+    return default if type(sampling) is FloatRandomSampling else sampling

@@ -99,8 +99,13 @@ from uavobs.algorithms._termination import (
     describe_termination,
     iterations_from_termination,
 )
-from uavobs.algorithms._variables import check_vector_problem
-from uavobs.algorithms.ncmowoa import check_finite_start, distinct_first, optimum_rows
+from uavobs.algorithms._variables import check_vector_problem, sampling_setting
+from uavobs.algorithms.ncmowoa import (
+    check_finite_start,
+    distinct_first,
+    first_occurrence,
+    optimum_rows,
+)
 
 VARIANTS = ("paper", "matlab")
 
@@ -339,7 +344,15 @@ class MOEDO(Algorithm):
         self.edo_archive: Population | None = None
 
     def __repr__(self) -> str:
-        return settings_repr(self, skip=("output",))  # pymoo fills in its own
+        # pymoo fills in its own output; ``n_iter`` is pymoo's generation counter there
+        return settings_repr(
+            self,
+            skip=("output",),
+            values={
+                "n_iter": self.max_iter_setting,
+                "sampling": sampling_setting(self.initialization, None),
+            },
+        )
 
     def _setup(self, problem: Problem, **kwargs) -> None:
         check_vector_problem("MOEDO", problem)
@@ -508,9 +521,17 @@ class MOEDO(Algorithm):
         n = min(self.pop_size, len(merged))
         if not self.eliminate_duplicates:
             return survive(merged, n)
-        return distinct_first(
-            merged.get("X").astype(float), n, lambda idx, k: survive(merged[idx], k)
-        )
+        X = merged.get("X").astype(float)
+        kept = distinct_first(X, n, lambda idx, k: survive(merged[idx], k))
+        first = first_occurrence(X)
+        for i in kept[first[kept] != kept]:
+            # a copy that fills a place was ranked among the copies alone (a copy of a
+            # dominated point could come out rank 0 and lead the winners into the guide):
+            # it takes its original's rank, as in a ranking of the whole set, and the
+            # crowding pymoo gives a duplicate, 0 (it comes after every distinct point)
+            merged[i].set("rank", merged[first[i]].get("rank"))
+            merged[i].set("crowding", 0.0)
+        return kept
 
     def _set_optimum(self, **kwargs) -> None:
         source = self.pop if self.variant == "paper" else self.edo_archive

@@ -34,7 +34,7 @@ from uavobs.algorithms._termination import (
     default_termination_for,
     describe_termination,
 )
-from uavobs.algorithms._variables import check_vector_problem
+from uavobs.algorithms._variables import check_vector_problem, sampling_setting
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
 #: Roulette probabilities are normalised, so any x > 0 gives the same draws.
@@ -486,7 +486,15 @@ class MOPSO(Algorithm):
         self._pending_V: np.ndarray | None = None
 
     def __repr__(self) -> str:
-        return settings_repr(self, skip=("output",))  # pymoo fills in its own
+        # pymoo fills in its own output; ``n_iter`` is pymoo's generation counter there
+        return settings_repr(
+            self,
+            skip=("output",),
+            values={
+                "n_iter": self.n_iter_requested,
+                "sampling": sampling_setting(self.initialization, None),
+            },
+        )
 
     @property
     def xl(self) -> np.ndarray:

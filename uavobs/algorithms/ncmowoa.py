@@ -22,6 +22,7 @@ times per simulation.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -59,7 +60,7 @@ from uavobs.algorithms._termination import (
     describe_termination,
     iterations_from_termination,
 )
-from uavobs.algorithms._variables import check_vector_problem
+from uavobs.algorithms._variables import check_vector_problem, sampling_setting
 
 __all__ = [
     "NCMOWOA",
@@ -273,6 +274,21 @@ def distinct_rows(X: np.ndarray) -> np.ndarray:
     first[0] = True
     first[1:] = np.any(Xs[1:] != Xs[:-1], axis=1)
     return np.sort(order[first])
+
+
+def first_occurrence(X: np.ndarray) -> np.ndarray:
+    """For each row of X, the index of the first row equal to it (itself if it is the
+    first), with equality as `distinct_rows` decides it (every component ==)."""
+    n = len(X)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    order = np.lexsort(X.T[::-1])  # stable: equal rows keep their order, the first leads
+    Xs = X[order]
+    head = np.ones(n, dtype=bool)
+    head[1:] = np.any(Xs[1:] != Xs[:-1], axis=1)
+    out = np.empty(n, dtype=np.int64)
+    out[order] = order[head][np.cumsum(head) - 1]
+    return out
 
 
 def optimum_rows(opt: ArrayLike, X: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -631,6 +647,7 @@ class NCMOWOA(Algorithm):
 
         self._nds = NonDominatedFronts()
         self._crowding = crowding_function(crowding_func)
+        self._crowding_func = crowding_func  # the setting, for the repr (private: no fingerprint)
 
         # the WOA coefficient used for the latest infill (for inspection)
         self.a: float | None = None
@@ -641,7 +658,18 @@ class NCMOWOA(Algorithm):
     # ------------------------------------------------------------------------------------
 
     def __repr__(self) -> str:
-        return settings_repr(self, skip=("output",))  # pymoo fills in its own
+        # pymoo fills in its own output; ``n_iter`` is pymoo's generation counter there, so
+        # Tp, the crowding metric and the sampling are read from where they are kept
+        default = inspect.signature(NCMOWOA.__init__).parameters["sampling"].default
+        return settings_repr(
+            self,
+            skip=("output",),
+            values={
+                "n_iter": self.n_iter_requested,
+                "crowding_func": getattr(self, "_crowding_func", "cd"),
+                "sampling": sampling_setting(self.initialization, default),
+            },
+        )
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
         check_vector_problem("NCMOWOA", problem)
@@ -676,6 +704,14 @@ class NCMOWOA(Algorithm):
     #: True while pymoo's own loop (`next`) runs ask -> evaluate -> tell (a class default,
     #: so a checkpoint pickled before it existed still resumes)
     _in_next = False
+
+    def __getstate__(self) -> dict[str, Any]:
+        # a pickle or deep copy taken inside `next` (a checkpoint callback, save_history)
+        # must not carry "inside pymoo's loop": resumed by ask and tell, its `_advance`
+        # would then trust the cached archive and miss a user's edit of ``pop``
+        state = self.__dict__.copy()
+        state.pop("_in_next", None)
+        return state
 
     def next(self) -> None:
         """One ask -> evaluate -> tell step of pymoo's loop (``Algorithm.next``)."""
@@ -775,6 +811,15 @@ class NCMOWOA(Algorithm):
                 ind = merged[i]
                 ind.set("rank", k)
                 ind.set("crowding", cd[j])
+        if self.eliminate_duplicates and X is not None and len(idx):
+            # copies that fill places are not ranked (only distinct rows compete): each
+            # takes its original's rank, as in a ranking of the whole archive, and the
+            # crowding pymoo gives a duplicate, 0 (stored only: NCESS and the leader do
+            # not read them)
+            first = first_occurrence(X)
+            for i in idx[first[idx] != idx]:
+                merged[i].set("rank", merged[first[i]].get("rank"))
+                merged[i].set("crowding", 0.0)
         return idx
 
     def _archive(self, check: bool = True) -> tuple[np.ndarray, ...]:

@@ -270,6 +270,9 @@ def plugin_source(name: str) -> dict[str, Any] | None:
     }
 
 
+#: the built-in names whose classes take ``n_iter`` = Tp, the schedule's horizon
+_HORIZON_NAMES = ("ncmowoa", "mopso", "moedo")
+
 PAPER_ALGORITHMS = ("ncmowoa", "mopso", "nsga2", "moedo", "nsga3")
 """The five algorithms of the paper's Table 5, in its order."""
 
@@ -282,7 +285,9 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     Names: ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd, and those of installed plugins
     (`ENTRY_POINT_GROUP`). The algorithm comes with the
     paper's 30 iterations as its termination (`default_termination()`, ``("n_gen", 31)``),
-    so ``minimize(problem, get_algorithm("ncmowoa"), seed=1)`` runs them; ``minimize``'s
+    so ``minimize(problem, get_algorithm("ncmowoa"), seed=1)`` runs them; with an
+    explicit ``n_iter=Tp`` (ncmowoa, mopso, moedo) and no termination it is ``("n_gen",
+    Tp + 1)`` instead, as the classes' own rule; ``minimize``'s
     own termination argument, if given, wins, and an override ``termination=`` replaces
     it for every name (pymoo's NSGA2 constructor would replace it by its default;
     ``termination=None`` asks for pymoo's default convergence test, which NCMOWOA, MOPSO
@@ -303,7 +308,15 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
         _check_overrides(name, overrides)
     if given and plugin:
         _check_builder_options(name, given)  # a builder without **options: before its call
-    termination = overrides.pop("termination", default_termination())
+    if "termination" in overrides:
+        termination = overrides.pop("termination")
+    elif name in _HORIZON_NAMES and overrides.get("n_iter") is not None:
+        # the class's own rule for an explicit Tp without a termination (("n_gen", Tp + 1)):
+        # the paper's 30 would run Tp's schedule to its end and then on, at a = 0 (NCMOWOA),
+        # without mutation (MOPSO) or at d = 0 (MOEDO); the constructor checks the value
+        termination = None
+    else:
+        termination = default_termination()
     try:
         algo = entry(int(pop_size), **overrides)
     except Exception as exc:
@@ -319,7 +332,10 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
         _check_overrides(name, given, type(algo))
     # set here, not given to the constructor: pymoo's NSGA2 (and so NSGA3 and MOPSO_CD)
     # overwrite a termination given to it with their default one; ``setup`` reads this
-    algo.termination = termination
+    if termination is not None or name not in _HORIZON_NAMES or "termination" in given:
+        algo.termination = termination
+    else:  # n_iter = Tp given alone: the constructor's ("n_gen", Tp + 1)
+        algo.termination = default_termination(int(given["n_iter"]))
     return algo
 
 
