@@ -169,9 +169,21 @@ def test_a_filter_divergence_is_one_line_and_exit_1(tmp_path, capsys):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
-def test_a_run_whose_bound_is_not_computable_is_written_with_a_note(tmp_path, capsys):
+def test_a_run_whose_bound_is_not_computable_is_written_with_a_note(tmp_path, capsys, monkeypatch):
     # found by review: the PCRLB's LinAlgError after a finished run was reported as bad
     # input ("uavobs: error: Singular matrix", exit 2) and the run was not written
+    import numpy as np
+
+    import uavobs.pcrlb
+
+    # the default bound is the static truth's, computable wherever the run finishes; the
+    # filter-model bound (the EKF's Qx, as the default was before) is not, for this run
+    real = uavobs.pcrlb.pcrlb_localization
+    monkeypatch.setattr(
+        uavobs.pcrlb,
+        "pcrlb_localization",
+        lambda run: real(run, Qx=np.diag(run.scenario.state_process_noise)),
+    )
     p = tmp_path / "la.toml"
     p.write_text("bearing_noise_std = 1e-6\nstate_process_noise = [1e6, 1e6, 3282806350.0]\n")
     out = tmp_path / "o"

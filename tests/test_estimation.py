@@ -251,3 +251,22 @@ def test_simulate_names_the_step_of_a_filter_divergence():
     )
     with pytest.raises(FilterDivergence, match=r"^step \d+: BiasEKF: "):
         simulate(sc, GridPlanner(n=5), seed=0, steps=3)
+
+
+def test_ukf_with_a_negative_centre_weight_refuses_a_negative_bearing_variance():
+    # found by review: kappa = -2.9 (allowed, > -3) with a diffuse prior near the UAV gave
+    # Pzz = -181 rad², a negative NIS and a P that grew by 2.2e5 m² after the measurement,
+    # silently
+    from uavobs.estimation import FilterDivergence
+
+    x0, P = np.array([100.0, 0.0, 0.0]), np.diag([1e6, 1e6, 0.01])
+    f = BiasUKF(x0, P, R_PAPER, kappa=-2.9)
+    with pytest.raises(FilterDivergence, match="bearing variance is negative"):
+        f.update(0.3, np.zeros(2))
+    np.testing.assert_array_equal(f.x, x0)  # the refused update changed nothing
+    np.testing.assert_array_equal(f.P, P)
+    # kappa >= 0: non-negative weights, the same update goes through and shrinks P
+    g = BiasUKF(x0, P, R_PAPER)
+    y, S = g.update(0.3, np.zeros(2))
+    assert S > R_PAPER
+    assert np.linalg.eigvalsh(g.P - P).max() <= 1e-12 * np.abs(P).max()

@@ -38,8 +38,43 @@ def test_two_step_information_equals_hand_computation():
     K1 = np.linalg.inv(np.linalg.inv(J0) + Qx) + np.outer(H1, H1) / R
     K2 = np.linalg.inv(np.linalg.inv(K1) + Qx) + np.outer(H2, H2) / R
     np.testing.assert_allclose(
-        information_matrices(positions, sc), np.stack([J0, K1, K2]), rtol=1e-10
+        information_matrices(positions, sc, Qx=Qx), np.stack([J0, K1, K2]), rtol=1e-10
     )
+    # by default the bound is the simulated (static) system's, whatever Qx the EKF assumes
+    np.testing.assert_allclose(information_matrices(positions, sc), J, rtol=1e-12)
+
+
+def test_the_default_bound_holds_for_an_ekf_with_state_process_noise():
+    # found by review: the default bound used the EKF's state_process_noise, the bound of a
+    # random-walk target; on the static one the EKF with Qx > 0 beat it (RMSE / bound 0.65
+    # at k = 200 over 300 runs, far below Monte Carlo noise)
+    from uavobs.estimation import BiasEKF
+    from uavobs.sensing import measure_bearing
+
+    sc = SC.replace(state_process_noise=(4.0, 4.0, 1e-6))
+    K, N = 100, 100
+    ang = 0.01 * np.arange(K + 1)
+    pos = np.array(sc.target) + 300.0 * np.c_[np.cos(ang), np.sin(ang)]
+    x_true = np.array([*sc.target, sc.bias])
+    err2 = np.zeros(K + 1)
+    for r in range(N):
+        g = np.random.default_rng(r)
+        x0 = x_true + np.linalg.cholesky(sc.P0) @ g.standard_normal(3)
+        f = BiasEKF(x0, sc.P0, sc.R, Qx=np.diag(sc.state_process_noise))
+        e = [x0 - x_true]
+        for k in range(K):
+            z = measure_bearing(pos[k + 1], sc.target, sc.bias, sc.bearing_noise_std, g)
+            f.step(float(z), pos[k + 1])
+            e.append(f.x - x_true)
+        e = np.array(e)
+        err2 += e[:, 0] ** 2 + e[:, 1] ** 2
+    B = pcrlb(pos, sc)
+    ratio = np.sqrt(err2 / N / (B[:, 0, 0] + B[:, 1, 1]))
+    lower = np.sqrt(chi2.ppf(0.001, 2 * N) / (2 * N))  # 0.1 % Monte Carlo floor
+    assert ratio.min() >= lower
+    # the filter-model bound (Qx given) is not one on these runs
+    Bq = pcrlb(pos, sc, Qx=np.diag(sc.state_process_noise))
+    assert np.sqrt(err2[-1] / N / (Bq[-1, 0, 0] + Bq[-1, 1, 1])) < lower
 
 
 @pytest.fixture(scope="module")

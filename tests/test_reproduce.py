@@ -74,6 +74,11 @@ def test_one_seed_makes_every_itae_claim_undefined(tmp_path):
     itae = [c for c in res["claims"] if "itae_" in c.split(":")[0]]
     assert len(itae) == 6
     assert all("**undefined (fewer than 2 complete pairs)**" in c for c in itae), itae
+    # found by review: with fewer steps than GD/IGD problems, rounding listed a step twice
+    # ([0, 0, 1, 1] here) and its copy entered the paired tests as a pair of its own
+    keys = [(r["step"], r["algorithm"], r["seed"]) for r in res["front_quality"]]
+    assert len(keys) == len(set(keys))
+    assert "on 2 step problems (steps [0, 1])" in res["report"]
 
 
 def test_paired_direction_follows_the_pairs_not_the_medians():
@@ -588,3 +593,10 @@ def test_comparison_says_when_some_runs_of_a_group_have_no_j_hat():
     texts = [t.get_text() for t in fig.axes[3].texts]
     plt.close(fig)
     assert any("some steps" in t and "g (1 of 3 runs)" in t and "h (" not in t for t in texts)
+
+
+def test_mc_stats_of_one_value_has_no_std():
+    # found by review: one seed gave std 0.0, printed "mean ± 0.000" as if measured
+    st = mc_stats([3.0])
+    assert st["mean"] == st["median"] == 3.0 and st["n"] == 1
+    assert np.isnan(st["std"])

@@ -252,9 +252,11 @@ class BiasUKF(BiasEKF):
     symmetric set; ``kappa`` = 3 - n = 0, the default, drops the centre point). Bearing
     residuals are wrapped about h(x) before averaging, so the set may straddle ±pi; the
     innovation is wrapped to [-pi, pi). P_new = P - K Pzz K^T, symmetrised. An update that
-    would leave P not positive definite raises `FilterDivergence`, as in `BiasEKF`; a P that
-    is not positive definite when an update starts (possible only by assigning ``P``) has no
-    sigma points and is a ValueError.
+    would leave P not positive definite raises `FilterDivergence`, as in `BiasEKF`, and so
+    does one whose sigma points give a negative bearing variance (possible only with kappa <
+    0, whose centre weight is negative: Pzz would fall below R, even below 0, and P grow); a
+    P that is not positive definite when an update starts (possible only by assigning ``P``)
+    has no sigma points and is a ValueError.
 
     Measured (``benchmarks/results/reliability_variants.md``, 1,000 closed-loop runs): the
     mean NEES is inside its 95 % band in 90.7 % of the steps after burn-in from the paper's
@@ -286,7 +288,16 @@ class BiasUKF(BiasEKF):
         dz = cast(np.ndarray, wrap(measurement_function(chi.T, position) - h0))
         dz_mean = float(w @ dz)
         dz = dz - dz_mean
-        Pzz = float(w @ (dz * dz) + self.R)
+        var_h = w @ (dz * dz)
+        if var_h < 0.0:
+            # only with kappa < 0 (a negative centre weight): a negative variance would give
+            # Pzz < R, even < 0, and an update that grows P; refuse it, leaving x and P as they were
+            raise FilterDivergence(
+                f"BiasUKF: the sigma points' bearing variance is negative ({float(var_h):.3g} "
+                f"rad²; kappa = {self.kappa} gives the centre point the weight "
+                f"{w[0]:.3g}): the update is not defined; use kappa >= 0"
+            )
+        Pzz = float(var_h + self.R)
         Pxz = w @ ((chi - x) * dz[:, None])
         K = Pxz / Pzz
         y = float(wrap(z - (h0 + dz_mean)))

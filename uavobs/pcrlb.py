@@ -3,10 +3,14 @@
 The state x = [x_T1 m, x_T2 m, b rad] is static (SPEC 3), so the Fisher information
 recursion of Tichavský, Muravchik & Nehorai (1998) reduces to
 
-    J_0 = P0^-1,    J_{k+1} = (J_k^-1 + Qx)^-1 + H_{k+1}^T R^-1 H_{k+1}
+    J_0 = P0^-1,    J_{k+1} = J_k + H_{k+1}^T R^-1 H_{k+1}
 
-with Qx the EKF's state process noise (``Scenario.state_process_noise``; for Qx = 0 this is
-J_{k+1} = J_k + H^T R^-1 H), R the bearing-noise variance and H_{k+1} the bearing Jacobian
+the bound of the simulated system, whatever state process noise the EKF assumes
+(``Scenario.state_process_noise`` is the filter's tuning: the truth never moves). With
+``Qx=`` given, the recursion of a random-walk state, J_{k+1} = (J_k^-1 + Qx)^-1 +
+H^T R^-1 H, the bound of the filter's own model: the EKF's covariance with H at the truth,
+not a bound on the simulated runs (a filter with Qx > 0 beats it on the static target). R
+is the bearing-noise variance and H_{k+1} the bearing Jacobian
 (``uavobs.estimation.measurement_jacobian``) at the position p_{k+1} where the (k+1)-th
 bearing was taken, evaluated at the TRUE target and bias. The bound on the estimation
 error covariance after k bearings is B_k = J_k^-1, aligned with a ``Run``'s state series
@@ -89,14 +93,16 @@ def information_matrices(
     """Fisher information J_k (K + 1, 3, 3) along positions p_0..p_K (a ``Run`` or an array).
 
     J_0 = P0^-1 and J_{k+1} = (J_k^-1 + Qx)^-1 + H(p_{k+1})^T H(p_{k+1}) / R, with H at the
-    scenario's true target and bias (see the module docstring). P0, Qx and R default to
-    the scenario's EKF settings. Units: 1/m², 1/(m rad), 1/rad². With state process noise
-    the recursion inverts each J_k: `BoundUndefined` where one is singular in double
-    precision.
+    scenario's true target and bias (see the module docstring). P0 and R default to the
+    scenario's EKF settings, Qx to 0, the true (static) dynamics, not the EKF's
+    ``state_process_noise``: a bound on the simulated runs. Units: 1/m², 1/(m rad),
+    1/rad². With a Qx given the recursion inverts each J_k: `BoundUndefined` where one is
+    singular in double precision.
     """
     positions, sc = _positions_and_scenario(run_or_positions, scenario)
     P0 = sc.P0 if P0 is None else _matrix("P0", P0)
-    Qx = np.diag(sc.state_process_noise) if Qx is None else _matrix("Qx", Qx)
+    # the truth is static (SPEC 3); the EKF's state_process_noise is its tuning, not the truth's
+    Qx = np.zeros((3, 3)) if Qx is None else _matrix("Qx", Qx)
     if R is not None:
         if isinstance(R, np.ndarray) and R.ndim == 0:
             R = R.item()  # a 0-d array is one number

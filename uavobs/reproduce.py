@@ -83,14 +83,15 @@ REPORT_FILES = (
 def mc_stats(x: ArrayLike) -> dict[str, float]:
     """Mean, std (ddof=1), median, quartiles q1 and q3, and count of a Monte Carlo sample.
 
-    The sample must not be empty (ValueError)."""
+    The sample must not be empty (ValueError); the std of one value is NaN (undefined with
+    ddof=1), not 0, which would read as a spread measured to be none."""
     x = np.asarray(x, dtype=float)
     if x.size == 0:
         raise ValueError("x: need at least one value")
     q1, q3 = np.percentile(x, [25, 75])
     return {
         "mean": float(np.mean(x)),
-        "std": float(np.std(x, ddof=1)) if len(x) > 1 else 0.0,
+        "std": float(np.std(x, ddof=1)) if len(x) > 1 else float("nan"),
         "median": float(np.median(x)),
         "q1": float(q1),
         "q3": float(q3),
@@ -518,7 +519,8 @@ def reproduce(
     ``quick``: at most 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid
     and 2 algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds), and the local-optima
     test on 30 step problems (instead of 100; MOO1, whose solves are slow, on a fifth of
-    them, at least 5). ``scenario``: the paper's by default; the
+    them, at least 5); a run with fewer steps than problems scores each step once. ``scenario``:
+    the paper's by default; the
     report's text follows the one given (its state count and starting estimate).
     """
     from uavobs.plots import plot_comparison, plot_itae_bars, png_bytes
@@ -629,12 +631,11 @@ def reproduce(
     table5_rows = []
     alg_runs = {a: by[f"moo1_{a}"] for a in PAPER_ALGOS}
     n_steps = scenario.n_steps
-    if quick:
-        fq_steps = [int(round(x)) for x in np.linspace(0, n_steps - 1, 4)]
-        grid_n, alg_seeds = 201, 2
-    else:
-        fq_steps = [int(round(x)) for x in np.linspace(0, n_steps - 1, 10)]
-        grid_n, alg_seeds = 401, 5
+    # distinct steps (as the local-optima test's): with fewer steps than problems, rounding
+    # repeats a step, whose copy would enter the paired tests as a pair of its own
+    n_fq = 4 if quick else 10
+    fq_steps = sorted({int(round(x)) for x in np.linspace(0, n_steps - 1, n_fq)})
+    grid_n, alg_seeds = (201, 2) if quick else (401, 5)
     say(
         f"front quality: {len(fq_steps)} step problems, {grid_n}x{grid_n} reference grid, "
         f"{alg_seeds} seeds per algorithm"
