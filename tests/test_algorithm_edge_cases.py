@@ -709,3 +709,16 @@ def test_repr_names_tp_crowding_and_sampling_not_the_generation_counter():
         assert repr(algo) == text
         res = minimize(get_problem("zdt1", n_var=3), algo, ("n_gen", 3), seed=1)
         assert repr(res.algorithm) == text  # a deep copy, run: the same settings
+
+
+@pytest.mark.parametrize("cls", [NCMOWOA, MOPSO, MOEDO])
+def test_repr_of_a_population_sampling_has_no_memory_address(cls):
+    # review of 9f3a2f7: numpy's repr of a Population lists its Individuals by address, so
+    # the repr of a run (a deep copy) differed from its algorithm's
+    from pymoo.core.population import Population
+
+    X = np.random.default_rng(0).random((6, 3))
+    algo = cls(pop_size=6, sampling=Population.new(X=X))
+    assert "sampling=<Population of 6>" in repr(algo) and " at 0x" not in repr(algo)
+    res = minimize(get_problem("zdt1", n_var=3), algo, ("n_gen", 3), seed=1)
+    assert repr(res.algorithm) == repr(algo)

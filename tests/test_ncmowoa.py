@@ -733,3 +733,42 @@ def test_eliminate_duplicates_copies_carry_their_originals_rank():
     assert len(np.unique(pop.get("X"), axis=0)) < len(pop)
     true = NonDominatedSorting().do(pop.get("F"), return_rank=True)[1]
     np.testing.assert_array_equal(pop.get("rank").astype(int), true)
+
+
+def test_a_checkpoint_written_before_getstate_existed_loads_outside_the_loop(monkeypatch):
+    # review of 9f3a2f7: __getstate__ drops _in_next from new pickles only; a checkpoint
+    # taken in a callback by the code before it (the whole __dict__, _in_next=True) still
+    # made ask/tell trust the cached archive after loading
+    from pymoo.core.callback import Callback
+
+    problem = get_problem("zdt1", n_var=4)
+
+    class Checkpoint(Callback):
+        def notify(self, algorithm):
+            if algorithm.n_gen == 4:
+                self.blob = dill.dumps(algorithm)
+
+    with monkeypatch.context() as m:  # the pickling of the code before __getstate__
+        m.setattr(NCMOWOA, "__getstate__", lambda self: self.__dict__.copy())
+        m.delattr(NCMOWOA, "__setstate__", raising=False)
+        res = minimize(problem, NCMOWOA(pop_size=10), ("n_gen", 6), seed=1, callback=Checkpoint())
+        assert dill.loads(res.algorithm.callback.blob).__dict__["_in_next"] is True
+    algo = dill.loads(res.algorithm.callback.blob)
+    assert "_in_next" not in algo.__dict__
+    pop = algo.ask()
+    Evaluator().eval(problem, pop)
+    algo.pop[0].set("X", np.zeros(4))
+    algo.pop[0].set("F", np.array([0.0, 1.0]))
+    algo.tell(infills=pop)
+    np.testing.assert_array_equal(algo._cache[2], algo.pop.get("F"))
+
+
+def test_repr_of_an_instance_from_before_crowding_func_was_kept_does_not_claim_cd():
+    # review of 9f3a2f7: an NCMOWOA(crowding_func="mnn") unpickled from before
+    # _crowding_func existed showed as the default "cd" (the setting left out)
+    old = NCMOWOA(pop_size=10, crowding_func="mnn")
+    del old.__dict__["_crowding_func"]
+    assert "crowding_func=" in repr(old)
+    default = NCMOWOA(pop_size=10)
+    del default.__dict__["_crowding_func"]
+    assert repr(default) == "NCMOWOA(pop_size=10)"

@@ -435,10 +435,28 @@ def _pip_can_build_here():
         release = tuple(int(p) for p in version("setuptools").split(".")[:2])
     except (PackageNotFoundError, ValueError):
         return "no setuptools release to build with"
-    # bdist_wheel is setuptools' own from 70.1 on; before, it comes with `wheel`
-    if release < (70, 1) and importlib.util.find_spec("wheel") is None:
-        return f"setuptools {version('setuptools')} builds wheels only with `wheel` installed"
+    if release < (61, 0):
+        return f"setuptools {version('setuptools')} does not read [project] tables (61+)"
+    # bdist_wheel is setuptools' own from 70.1 on; before, it comes with `wheel`, whose
+    # copy is deprecated (a FutureWarning in 0.48: "will be removed"): ask for the command
+    # itself, not for the package
+    if release < (70, 1) and not _bdist_wheel_importable():
+        return f"setuptools {version('setuptools')} builds wheels only with `wheel`'s bdist_wheel"
     return None
+
+
+def _bdist_wheel_importable():
+    # in a fresh process: setuptools' distutils shim refuses to load after the standard
+    # library's distutils (which this test process may have imported)
+    import subprocess
+
+    probe = (
+        "import warnings; warnings.simplefilter('ignore'); "
+        "from setuptools.dist import Distribution; "
+        "Distribution().get_command_class('bdist_wheel')"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=120)
+    return done.returncode == 0
 
 
 def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
@@ -473,7 +491,10 @@ def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
     (project / "mypackage" / "__init__.py").write_text("", encoding="utf-8")
     (project / "mypackage" / "module.py").write_text(_PLUGIN_MODULE, encoding="utf-8")
     site = tmp_path / "site"
-    pip = [sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+    # --isolated: no pip configuration or PIP_* variable of the machine (PIP_USER=1, which
+    # some CI images set, is refused with --target)
+    pip = [sys.executable, "-m", "pip", "install", "--isolated", "--quiet"]
+    pip += ["--disable-pip-version-check"]
     pip += ["--no-deps", "--no-index", "--no-build-isolation", "--target", str(site)]
     done = subprocess.run(
         [*pip, str(project)], capture_output=True, text=True, timeout=300, cwd=tmp_path
@@ -658,6 +679,12 @@ def test_explicit_n_iter_sets_the_registry_termination_as_the_class_does(name):
     assert res.algorithm.evaluator.n_eval == own.algorithm.evaluator.n_eval == 50
     np.testing.assert_array_equal(res.F, own.F)
     # a termination given with it, or to minimize, still wins
+    # termination=None with n_iter: as the class reads it (no termination), not pymoo's
+    # default test, which ran its 1000-generation cap (10,000 evaluations) past Tp = 4
+    none = get_algorithm(name, pop_size=10, n_iter=4, termination=None)
+    assert minimize(problem, none, seed=1).algorithm.evaluator.n_eval == 50
+    own_none = cls(pop_size=10, n_iter=4, termination=None)
+    assert minimize(problem, own_none, seed=1).algorithm.evaluator.n_eval == 50
     longer = get_algorithm(name, pop_size=10, n_iter=4, termination=("n_gen", 7))
     assert minimize(problem, longer, seed=1).algorithm.evaluator.n_eval == 70
     assert (

@@ -37,7 +37,24 @@ def sampling_setting(initialization: Any, default: Any) -> Any:
     constructor's own default, None or pymoo's ``FloatRandomSampling()``) when the
     initialization holds a plain ``FloatRandomSampling``, else what it holds (a sampling
     object, an array or a Population)."""
+    from pymoo.core.population import Population
     from pymoo.operators.sampling.rnd import FloatRandomSampling
 
     sampling = getattr(initialization, "sampling", None)
-    return default if type(sampling) is FloatRandomSampling else sampling
+    if type(sampling) is FloatRandomSampling:
+        return default
+    if isinstance(sampling, Population):
+        # numpy's repr of a Population lists its Individuals by memory address: a repr
+        # that would differ between an algorithm and its deep copy
+        return _Described(f"<Population of {len(sampling)}>")
+    return sampling
+
+
+class _Described:
+    """A setting shown in a repr by a fixed text."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __repr__(self) -> str:
+        return self.text

@@ -666,10 +666,19 @@ class NCMOWOA(Algorithm):
             skip=("output",),
             values={
                 "n_iter": self.n_iter_requested,
-                "crowding_func": getattr(self, "_crowding_func", "cd"),
+                "crowding_func": self._crowding_setting(),
                 "sampling": sampling_setting(self.initialization, default),
             },
         )
+
+    def _crowding_setting(self) -> Any:
+        """The ``crowding_func`` setting; for an instance unpickled from before it was kept
+        (``_crowding_func``), "cd" only if its metric is the crowding distance, else the
+        metric object itself (never the default claimed for another metric)."""
+        if "_crowding_func" in self.__dict__:
+            return self._crowding_func
+        crowding = self.__dict__.get("_crowding")
+        return "cd" if crowding is None or isinstance(crowding, CrowdingDistance) else crowding
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
         check_vector_problem("NCMOWOA", problem)
@@ -712,6 +721,12 @@ class NCMOWOA(Algorithm):
         state = self.__dict__.copy()
         state.pop("_in_next", None)
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # a checkpoint written before `__getstate__` existed may carry _in_next=True (taken
+        # in a callback inside `next`): it is never "inside pymoo's loop" once loaded
+        self.__dict__.update(state)
+        self.__dict__.pop("_in_next", None)
 
     def next(self) -> None:
         """One ask -> evaluate -> tell step of pymoo's loop (``Algorithm.next``)."""

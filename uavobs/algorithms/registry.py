@@ -291,11 +291,13 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
     own termination argument, if given, wins, and an override ``termination=`` replaces
     it for every name (pymoo's NSGA2 constructor would replace it by its default;
     ``termination=None`` asks for pymoo's default convergence test, which NCMOWOA, MOPSO
-    and MOEDO refuse for want of a horizon). ``pop_size`` must be at least 4 here (as a
-    Scenario's population; the classes themselves take smaller ones). Unknown options
-    and non-boolean values of boolean options are a ValueError; ``eliminate_duplicates``
-    may also be a pymoo ``DuplicateElimination``, which NSGA-II takes as it is and
-    NCMOWOA and MOEDO only as pymoo's exact-copy defaults (another one is their TypeError).
+    and MOEDO refuse for want of a horizon; with ``n_iter=Tp`` they read it as their
+    constructors do, as no termination: ``("n_gen", Tp + 1)``). ``pop_size`` must be at
+    least 4 here (as a Scenario's population; the classes themselves take smaller ones).
+    Unknown options and non-boolean values of boolean options are a ValueError;
+    ``eliminate_duplicates`` may also be a pymoo ``DuplicateElimination``, which NSGA-II
+    takes as it is and NCMOWOA and MOEDO only as pymoo's exact-copy defaults (another one
+    is their TypeError).
     """
     if not isinstance(name, str) or name.lower() not in ALGORITHMS:
         raise ValueError(f"algorithm: must be one of {', '.join(ALGORITHMS)}, got {name!r}")
@@ -332,10 +334,13 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
         _check_overrides(name, given, type(algo))
     # set here, not given to the constructor: pymoo's NSGA2 (and so NSGA3 and MOPSO_CD)
     # overwrite a termination given to it with their default one; ``setup`` reads this
-    if termination is not None or name not in _HORIZON_NAMES or "termination" in given:
-        algo.termination = termination
-    else:  # n_iter = Tp given alone: the constructor's ("n_gen", Tp + 1)
+    if termination is None and name in _HORIZON_NAMES and given.get("n_iter") is not None:
+        # n_iter = Tp with no termination, or termination=None (which the class itself reads
+        # as none given): the constructor's ("n_gen", Tp + 1), not pymoo's default test,
+        # which would run up to its 1000-generation cap with the schedule at its end
         algo.termination = default_termination(int(given["n_iter"]))
+    else:
+        algo.termination = termination
     return algo
 
 
