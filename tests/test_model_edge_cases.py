@@ -192,8 +192,12 @@ def test_an_uncomputable_pcrlb_is_its_own_error():
         bearing_noise_std=math.radians(1e-6), state_process_noise=(1e6, 1e6, 1e6)
     )
     run = simulate(sc, GridPlanner("separation", n=5), seed=17, steps=3)
+    # the filter-model bound (the EKF's state process noise, given as Qx) inverts each J_k
+    Qx = np.diag(sc.state_process_noise)
     with pytest.raises(BoundUndefined, match=r"PCRLB: J_\d is singular in double precision"):
-        pcrlb_localization(run)
+        pcrlb_localization(run, Qx=Qx)
+    # the default, the static truth's bound, needs no inversion of J_k: computable here
+    assert np.all(np.isfinite(pcrlb_localization(run)))
 
 
 @pytest.mark.parametrize(
