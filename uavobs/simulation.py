@@ -62,7 +62,10 @@ FILTERS: dict[str, type[BiasEKF]] = {"ekf": BiasEKF, "ukf": BiasUKF}
 ARRAYS: dict[str, tuple[str, str]] = {
     "time": ("time of each state, t_k = k dt", "s"),
     "positions": ("executed UAV positions p_k", "m"),
-    "headings": ("headings theta_k (theta_0 = initial heading)", "rad"),
+    "headings": (
+        "heading of state k, before control u_k (the paper's theta_{k-1}); index 0 = initial",
+        "rad",
+    ),
     "estimates": ("EKF estimates [x_T1, x_T2, b]", "m, m, rad"),
     "covariances": ("EKF covariances", "m², rad²"),
     "localization_error": ("||x-hat_T - x_T||", "m"),
