@@ -1,4 +1,5 @@
 import csv
+import types
 
 import pytest
 
@@ -300,3 +301,47 @@ def test_out_of_memory_is_the_machine_in_one_line(monkeypatch, capsys):
     group = ExceptionGroup("1 of 2 cells failed (the others are saved)", [one])
     line, code = cli._group_line(group)
     assert code == 1 and "16.0 GiB" in line and "(in cell paper__g__seed0)" in line
+
+
+@pytest.mark.parametrize("keep_going", [False, True])
+def test_dead_dask_workers_are_one_line_exit_1(tmp_path, monkeypatch, capsys, keep_going):
+    """A cell whose dask workers all died (KilledWorker) is the machine's trouble, as a dead
+    local worker is: one line, exit 1, not a traceback (with and without --keep-going)."""
+    scheduler = pytest.importorskip("distributed.scheduler")
+    import uavobs.reproduce
+
+    def reproduce(*args, **kwargs):
+        exc = scheduler.KilledWorker(
+            "uavobs-paper__moo1_mopso__seed0-x",
+            types.SimpleNamespace(address="tcp://127.0.0.1:1"),
+            3,
+        )
+        exc.add_note("in cell paper__moo1_mopso__seed0")
+        if keep_going:
+            raise ExceptionGroup("1 of 30 cells failed (the others are saved)", [exc])
+        raise exc
+
+    monkeypatch.setattr(uavobs.reproduce, "reproduce", reproduce)
+    argv = ["reproduce", "--scheduler", "tcp://127.0.0.1:8786", "--out", str(tmp_path), "--quiet"]
+    assert main(argv + ["--keep-going"] * keep_going) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("uavobs: error: ")
+    assert "(in cell paper__moo1_mopso__seed0)" in err
+
+
+def test_an_out_path_of_non_utf8_bytes_does_not_fail_a_finished_command(tmp_path, monkeypatch):
+    """A folder name in bytes that are not UTF-8 reaches Python as surrogates, which a strict
+    UTF-8 stdout (a UTF-8 locale) cannot print: the "wrote ..." line escapes them, instead of
+    a UnicodeEncodeError (a ValueError) turning the finished map into "error", exit 2."""
+    import io
+    import os
+    import sys
+
+    out = os.path.join(str(tmp_path), "bad\udcffname")
+    buf = io.BytesIO()
+    monkeypatch.setattr(sys, "stdout", io.TextIOWrapper(buf, encoding="utf-8", errors="strict"))
+    argv = ["map", "--resolution", "45", "--samples", "2", "--quiet", "--out", out]
+    assert main(argv) == 0
+    sys.stdout.flush()
+    assert "bad\\udcffname" in buf.getvalue().decode("utf-8")
+    assert os.path.isfile(os.path.join(out, "observability_map.csv"))

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import types
 
 import numpy as np
 import pytest
@@ -1163,3 +1164,47 @@ def test_a_sweep_removes_only_its_cells_own_temporaries(tmp_path):
     run_sweep([cell], out, jobs=1)
     assert not ours.exists()
     assert all(p.exists() for p in kept) and link.is_symlink()
+
+
+def test_a_cell_whose_dask_workers_died_is_named(tmp_path, monkeypatch):
+    """dask's own KilledWorker (every worker that ran the cell died: a crash, an OOM kill)
+    is raised by the future, not in the cell's code: it is named by its cell too."""
+    scheduler = pytest.importorskip("distributed.scheduler")
+    import uavobs.experiments as ex
+
+    class Future:
+        def __init__(self, cell):
+            self.cell = cell
+
+        def result(self):
+            raise scheduler.KilledWorker(
+                f"uavobs-{self.cell.key}-x", types.SimpleNamespace(address="tcp://127.0.0.1:1"), 3
+            )
+
+        def release(self):
+            pass
+
+    class Client:
+        def __init__(self, address):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def wait_for_workers(self, n, timeout=None):
+            pass
+
+        def map(self, fn, cells, **kwargs):
+            return [Future(c) for c in cells]
+
+    monkeypatch.setattr(ex, "_dask_client", lambda: (Client, iter))
+    cells = _cells(seeds=(0,), steps=2)
+    with pytest.raises(ExceptionGroup) as info:
+        run_sweep(cells, tmp_path, scheduler="tcp://127.0.0.1:8786", errors="continue")
+    assert [e.__notes__ for e in info.value.exceptions] == [[f"in cell {c.key}"] for c in cells]
+    with pytest.raises(scheduler.KilledWorker) as one:
+        run_sweep(cells, tmp_path, scheduler="tcp://127.0.0.1:8786")
+    assert one.value.__notes__ == [f"in cell {cells[0].key}"]

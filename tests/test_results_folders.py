@@ -415,3 +415,31 @@ def test_two_lists_with_keys_differing_only_in_case_are_refused_by_run_sweep(tmp
     with pytest.raises(ValueError, match="differ only in case"):
         run_sweep(a + b, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda d: d["scenario"].__setitem__("r_safe", 999.0),
+        lambda d: d.__setitem__("seed", 7),
+    ],
+    ids=["scenario", "seed"],
+)
+def test_an_edited_json_that_kept_its_fingerprint_is_not_the_cells_run(tmp_path, edit):
+    """The fingerprint is what the .json says of itself: a .json whose scenario or seed was
+    edited kept it, and load_results returned the edited run as the cell's (r_safe 999 for
+    a cell of the paper's 50). It is recomputed by a sweep, refused by load_results."""
+    cells = cells_for({"paper": Scenario.paper()}, {"g": {"kind": "grid", "n": 5}}, [0], steps=2)
+    run_sweep(cells, tmp_path)
+    path = cell_path(tmp_path, cells[0]) + ".json"
+    with open(path) as fh:
+        doc = json.load(fh)
+    edit(doc)
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+    assert not _done(str(tmp_path), cells[0])
+    with pytest.raises(ValueError, match="another scenario, seed or step count"):
+        load_results(cells, tmp_path)
+    run_sweep(cells, tmp_path)  # recomputed
+    run = load_results(cells, tmp_path)[cells[0].key]
+    assert run.scenario == Scenario.paper() and run.seed == 0

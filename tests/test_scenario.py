@@ -175,3 +175,26 @@ def test_from_toml_reads_only_a_bounded_regular_file(tmp_path):
 def test_replace_rejects_unknown_fields_by_name():
     with pytest.raises(ValueError, match="unknown field\\(s\\) bogus"):
         Scenario.paper().replace(bogus=1)
+
+
+def test_the_step_limit_is_on_the_rounded_count_and_says_it():
+    """n_steps is round(duration / dt): 1e6 / 0.9999999 is 1,000,000 steps, allowed (it was
+    refused, as '= 1e+06', the limit itself); 1,000,001 steps is refused and shown so."""
+    assert Scenario(duration=1e6, dt=0.9999999).n_steps == 1_000_000
+    with pytest.raises(ValueError, match=r"= 1000001 steps$"):
+        Scenario(duration=1e6, dt=0.999999)
+    with pytest.raises(ValueError, match=r"= inf steps$"):
+        Scenario(duration=1e6, dt=5e-324)
+
+
+@pytest.mark.parametrize("field", ["dt", "pop_size", "target"])
+def test_a_numpy_timedelta_is_refused_by_name(field):
+    """np.timedelta64 is an np.integer, but a duration with its own unit: timedelta64(1) was
+    taken as dt = 1 s (whatever its unit), timedelta64(30, 'ms') failed in float() with a
+    TypeError naming no field."""
+    value = np.timedelta64(30, "ms")
+    value = (value, 1.0) if field == "target" else value
+    with pytest.raises(TypeError, match=rf"^{field}(\[0\])?: expected "):
+        Scenario.paper().replace(**{field: value})
+    with pytest.raises(TypeError, match=r"^dt: expected a number"):
+        Scenario.paper().replace(dt=np.timedelta64(1))

@@ -20,8 +20,9 @@ __all__ = [
 
 
 def is_integer(value: Any) -> bool:
-    """A Python or numpy integer, not a bool (numpy's bool is no ``numbers.Integral``)."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    """A Python or numpy integer, not a bool (numpy's bool is no ``numbers.Integral``) nor a
+    numpy timedelta64 (an np.integer, but a duration with a unit of its own)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.timedelta64)
 
 
 @overload
@@ -64,7 +65,7 @@ def check_real(
         allowed += " or inf"
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
         value = value[()]  # a 0-d array of a number: that number
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+    if isinstance(value, bool | np.bool_ | np.timedelta64) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: must be {allowed}, got {value!r}")
     v = float(value)
     if allow_inf and v == math.inf:

@@ -192,6 +192,18 @@ def _out_dir(path: str) -> str:
     return path
 
 
+def _say(text: str) -> None:
+    """Print a result line to stdout. A path given in bytes that are not UTF-8 (held by Python
+    as surrogates) cannot be encoded by a strict UTF-8 stdout (a UTF-8 locale, or
+    PYTHONIOENCODING=utf-8): such characters are escaped, rather than the UnicodeEncodeError
+    (a ValueError) ending a finished command with "error" and exit 2."""
+    try:
+        print(text)
+    except UnicodeEncodeError:
+        enc = getattr(sys.stdout, "encoding", None) or "utf-8"
+        print(text.encode(enc, "backslashreplace").decode(enc))
+
+
 def _int(name: str, text: str, lo: int, hi: int) -> int:
     try:
         v = int(text)
@@ -261,11 +273,11 @@ def _cmd_map(a: argparse.Namespace) -> int:
     png = png_bytes(plot_observability_maps(maps), dpi=120)
     atomic_write_files({csv_path: buf.getvalue(), png_path: png}, remove_stale=True)
     for mp in maps:
-        print(
+        _say(
             f"process std {mp.process_std:g} m, bearing std {bstd:g} deg: "
             f"unobservable {mp.unobservable.mean() * 100:.1f} % of {mp.J.size} cells"
         )
-    print(f"wrote {csv_path} and {png_path}")
+    _say(f"wrote {csv_path} and {png_path}")
     return 0
 
 
@@ -376,8 +388,8 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     )
     files[f"{base}_summary.txt"] = (text + "\n").encode("utf-8")
     atomic_write_files(files, remove_stale=True)
-    print(text)
-    print(f"wrote {base}{', '.join(_RUN_FILE_ENDS)}")
+    _say(text)
+    _say(f"wrote {base}{', '.join(_RUN_FILE_ENDS)}")
     return 0
 
 
@@ -442,8 +454,8 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
     )
     for b in bars.values():
         b.close()
-    print("\n".join(res["claims"]))
-    print(f"wrote {os.path.join(a.out, 'report.md')}, tables (CSV) and figures in {a.out}")
+    _say("\n".join(res["claims"]))
+    _say(f"wrote {os.path.join(a.out, 'report.md')}, tables (CSV) and figures in {a.out}")
     return 0
 
 
@@ -489,13 +501,24 @@ _INPUT_ERRORS = (UsageError, ValueError)
 _MACHINE_ERRORS = (OSError, ArithmeticError, ImportError, BrokenExecutor, MemoryError)
 
 
+def _machine_errors() -> tuple[type[BaseException], ...]:
+    """`_MACHINE_ERRORS` and, where dask.distributed is loaded (a ``--scheduler`` run), its
+    KilledWorker: the workers that ran a cell died (a crash, an out-of-memory kill), the
+    cluster's counterpart of a local pool's BrokenExecutor. Looked up, not imported: the
+    command line does not load dask for a local run."""
+    killed = getattr(sys.modules.get("distributed.scheduler"), "KilledWorker", None)
+    if isinstance(killed, type) and issubclass(killed, BaseException):
+        return (*_MACHINE_ERRORS, killed)
+    return _MACHINE_ERRORS
+
+
 def _group_line(group: BaseExceptionGroup) -> tuple[str, int] | None:
     """One line and the exit code for the cells a ``--keep-going`` sweep lost: exit 2 if all
     were bad input, 1 if each was bad input, the machine or a numerical failure; None (a
     traceback) if any was something else, a bug."""
     errs = list(group.exceptions)
     # LinAlgError: a ValueError from numpy 2 on, an Exception before
-    if not all(isinstance(e, (*_INPUT_ERRORS, *_MACHINE_ERRORS, LinAlgError)) for e in errs):
+    if not all(isinstance(e, (*_INPUT_ERRORS, *_machine_errors(), LinAlgError)) for e in errs):
         return None
     bad_input = all(isinstance(e, _INPUT_ERRORS) and not isinstance(e, LinAlgError) for e in errs)
 
@@ -545,7 +568,7 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     # the machine, not the input (a full disk, a vanished folder, an optional package that is
     # missing), or a numerical failure of the run (FilterDivergence)
-    except _MACHINE_ERRORS as exc:  # ImportError: an optional package; BrokenExecutor: a worker
+    except _machine_errors() as exc:  # ImportError: an optional package; BrokenExecutor: a worker
         print(f"uavobs: error: {_message(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

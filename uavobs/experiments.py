@@ -450,8 +450,10 @@ def _saved_run(out_dir: str, cell: Cell) -> Run | None:
     unreadable, when the .json records no digest of its .npz (a save from before digests)
     or no cell fingerprint (a plain `Run.save`, or a save from before fingerprints): what
     such a result was computed for cannot be told; and when it is this cell's but does not
-    load (`Run.load`: an array missing or of another shape). ValueError when it is another
-    cell's (another scenario, planner, seed or step count under the same names).
+    load (`Run.load`: an array missing or of another shape), or records another scenario,
+    seed or step count than the cell's (an edited .json keeps its fingerprint). ValueError
+    when it is another cell's (another scenario, planner, seed or step count under the same
+    names).
     """
     from uavobs.simulation import _read_run_files, _run_from
 
@@ -472,9 +474,19 @@ def _saved_run(out_dir: str, cell: Cell) -> Run | None:
             f"the same names as cell {cell.key}; use another output folder or remove the file"
         )
     try:  # this cell's: done only if it loads (what load_results does with it)
-        return _run_from(base, doc, data)
+        run = _run_from(base, doc, data)
     except ValueError:
         return None
+    # the fingerprint is a claim the .json makes of itself, not a digest of it: a .json whose
+    # scenario or seed was edited (or an .npz of another step count under its digest) kept
+    # it, and was returned as this cell's run. What the run records must be the cell's
+    if (
+        run.seed != cell.seed
+        or run.scenario != cell.scenario
+        or run.n_steps != (cell.steps if cell.steps is not None else cell.scenario.n_steps)
+    ):
+        return None
+    return run
 
 
 def compute_cell(cell: Cell) -> Run:
@@ -909,6 +921,11 @@ def _run_sweep_locked(
                 try:
                     run = fut.result()
                 except Exception as exc:
+                    # an error raised by dask itself, not in the cell's code (KilledWorker:
+                    # the workers that ran it died, a crash or an out-of-memory kill) carries
+                    # no cell note yet: name the cell as a local sweep does
+                    if f"in cell {cell.key}" not in getattr(exc, "__notes__", ()):
+                        exc = _in_cell(cell, exc, crossing=False)
                     finished(cell, exc)
                 else:
                     # saved here, by the client: the workers need not see out_dir
@@ -1024,8 +1041,9 @@ def load_results(cells: list[Cell], out_dir: str | os.PathLike) -> dict[str, Any
                 why = f" ({exc})"
             else:
                 raise ValueError(
-                    f"{base}.json: not known to be cell {c.key}'s (no cell fingerprint, or no "
-                    "digest of its .npz); run_sweep(cells, out_dir) recomputes it"
+                    f"{base}.json: not known to be cell {c.key}'s (no cell fingerprint, no "
+                    "digest of its .npz, or another scenario, seed or step count than the "
+                    "fingerprint's); run_sweep(cells, out_dir) recomputes it"
                 )
             raise FileNotFoundError(
                 f"{base}: no complete result of cell {c.key}{why}; run run_sweep(cells, "

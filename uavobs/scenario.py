@@ -49,7 +49,11 @@ _VARIANCE_ANGLE_FIELDS: dict[str, tuple[int, ...]] = {
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+    # numpy's timedelta64 is an np.integer, but a duration with a unit of its own (30 ms),
+    # not a number of the field's unit: refused by name, not converted or failing in float()
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(
+        v, bool | np.timedelta64
+    )
 
 
 def _check_real(
@@ -142,7 +146,7 @@ def _show_angle(v: float, per_second: bool = False, shortest: bool = False) -> s
 
 
 def _check_int(name: str, v: Any, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int | np.integer):
+    if not _is_number(v) or not isinstance(v, int | np.integer):
         if _is_number(v) and float(v).is_integer():
             v = int(v)
         else:
@@ -230,10 +234,13 @@ class Scenario:
         )
         if self.duration < self.dt:
             raise ValueError(f"duration: must be >= dt ({self.dt}), got {self.duration}")
-        if self.duration / self.dt > MAX_STEPS:
+        # the step count is round(duration / dt) (`n_steps`): checked as such, and shown
+        # with enough digits (1,000,001 steps is not "1e+06")
+        ratio = self.duration / self.dt
+        if not math.isfinite(ratio) or round(ratio) > MAX_STEPS:
             raise ValueError(
                 f"duration / dt: at most {MAX_STEPS:,} steps, got duration {self.duration} s "
-                f"/ dt {self.dt} s = {self.duration / self.dt:.3g}"
+                f"/ dt {self.dt} s = {ratio:.10g} steps"
             )
         pn = _check_vec("process_noise_std", self.process_noise_std, 2)
         set_(
