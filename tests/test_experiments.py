@@ -514,6 +514,7 @@ def test_a_scheduler_without_workers_is_a_timeout_not_a_hang(tmp_path):
     (exc,) = raised
     assert isinstance(exc, TimeoutError)
     assert re.match(r"scheduler: no worker joined .* within 0.5 s", str(exc))
+    assert str(exc).endswith("worker_timeout, on the command line --worker-timeout)")
     assert not any(p.suffix == ".json" for p in tmp_path.iterdir())
 
 

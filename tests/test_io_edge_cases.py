@@ -500,3 +500,25 @@ def test_stale_removal_keeps_names_and_links_mkstemp_never_makes(tmp_path):
     _io.atomic_write_files({tmp_path / "report.md": "new"}, remove_stale=True)
     assert all(p.exists() for p in kept) and link.is_symlink()
     assert not ours.exists()
+
+
+def test_reproduce_names_out_for_a_folder_in_the_way_and_the_lock(tmp_path, capsys):
+    # review (CLI): reproduce named the library's out_dir, and a folder at the sweep's lock
+    # file was "[Errno 21] Is a directory", exit 1, where a folder in the way is exit 2
+    from uavobs.experiments import LOCK_NAME, run_sweep
+
+    out = tmp_path / "r"
+    (out / "report.md").mkdir(parents=True)
+    argv = ["reproduce", "--quick", "--seeds", "1", "--quiet", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uavobs: error: --out: cannot write ") and "report.md" in err
+    lock = tmp_path / "l" / "runs" / LOCK_NAME
+    lock.mkdir(parents=True)
+    assert main([*argv[:-1], str(tmp_path / "l")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uavobs: error: --out: cannot write ") and LOCK_NAME in err
+    assert err.count("\n") == 1
+    # the library: the same folder, refused by its parameter's name, before any cell
+    with pytest.raises(ValueError, match=r"out_dir: cannot write .*sweep.lock: a folder has"):
+        run_sweep([], str(tmp_path / "l" / "runs"))

@@ -396,8 +396,9 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
 def _cmd_reproduce(a: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from uavobs.experiments import WORKER_TIMEOUT
-    from uavobs.reproduce import reproduce
+    from uavobs._io import check_not_folders
+    from uavobs.experiments import LOCK_NAME, WORKER_TIMEOUT
+    from uavobs.reproduce import REPORT_FILES, reproduce
 
     seeds = _int("--seeds", a.seeds, 1, 1000)
     jobs = _int("--jobs", a.jobs, 1, 256)
@@ -415,6 +416,10 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
             raise UsageError("--worker-timeout: only with --scheduler")
         worker_timeout = _one_float("--worker-timeout", a.worker_timeout, 0.0, 1e6, lo_open=True)
     _out_dir(a.out)
+    # named by the option here, before any work (the library names its parameter, out_dir):
+    # the report's files and the lock of the sweep into its runs folder
+    in_out = [os.path.join(a.out, n) for n in REPORT_FILES]
+    check_not_folders([*in_out, os.path.join(a.out, "runs", LOCK_NAME)], "--out")
     show = not a.quiet and sys.stderr.isatty()
     bars: dict[str, tqdm] = {}
     units = {"runs": "run", "front quality": "step", "local optima": "model"}

@@ -782,6 +782,8 @@ def _sweep_lock(out_dir: str) -> Iterator[None]:
     try:  # never through a link: a received folder's lock file may point anywhere
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666)
     except OSError:
+        if os.path.isdir(path) and not os.path.islink(path):
+            raise ValueError(f"out_dir: cannot write {path}: a folder has that name") from None
         if os.path.islink(path):
             raise ValueError(
                 f"out_dir: {path} is a symbolic link (to {os.readlink(path)!r}), not a "
@@ -907,7 +909,7 @@ def _run_sweep_locked(
                 raise TimeoutError(
                     f"scheduler: no worker joined {scheduler!r} within {worker_timeout:g} s "
                     "(start workers with: dask worker <address>; or give a longer "
-                    "worker_timeout)"
+                    "worker_timeout, on the command line --worker-timeout)"
                 ) from None
             futures = client.map(
                 _compute_named,
