@@ -686,13 +686,9 @@ def test_unconstrained_first_iteration_can_empty_a_two_generation_run_as_documen
     assert minimize(_HalfPlane(), NCMOWOA(pop_size=20), ("n_gen", 5), seed=1).X is not None
 
 
-def test_checkpoint_pickled_in_a_callback_sees_an_edit_between_ask_and_tell():
-    # review: a pickle taken inside pymoo's loop (a checkpoint callback) kept _in_next=True,
-    # so after loading, ask/tell trusted the cached archive and NCESS ranked an edited
-    # individual by its old F
+def _checkpoint_in_a_callback(problem):
+    """A dill checkpoint a callback takes at generation 4 of a 6-generation run."""
     from pymoo.core.callback import Callback
-
-    problem = get_problem("zdt1", n_var=4)
 
     class Checkpoint(Callback):
         def notify(self, algorithm):
@@ -700,14 +696,27 @@ def test_checkpoint_pickled_in_a_callback_sees_an_edit_between_ask_and_tell():
                 self.blob = dill.dumps(algorithm)
 
     res = minimize(problem, NCMOWOA(pop_size=10), ("n_gen", 6), seed=1, callback=Checkpoint())
-    algo = dill.loads(res.algorithm.callback.blob)
-    assert "_in_next" not in algo.__dict__
+    return res.algorithm.callback.blob
+
+
+def _ranks_an_edit_between_ask_and_tell(algo, problem):
+    """Whether NCESS ranked the F the individuals hold after pop[0] is edited in ask/tell."""
     pop = algo.ask()
     Evaluator().eval(problem, pop)
-    algo.pop[0].set("X", np.zeros(4))
+    algo.pop[0].set("X", np.zeros(problem.n_var))
     algo.pop[0].set("F", np.array([0.0, 1.0]))
     algo.tell(infills=pop)
-    np.testing.assert_array_equal(algo._cache[2], algo.pop.get("F"))
+    return np.array_equal(algo._cache[2], algo.pop.get("F"))
+
+
+def test_checkpoint_pickled_in_a_callback_sees_an_edit_between_ask_and_tell():
+    # review: a pickle taken inside pymoo's loop (a checkpoint callback) kept _in_next=True,
+    # so after loading, ask/tell trusted the cached archive and NCESS ranked an edited
+    # individual by its old F
+    problem = get_problem("zdt1", n_var=4)
+    algo = dill.loads(_checkpoint_in_a_callback(problem))
+    assert "_in_next" not in algo.__dict__
+    assert _ranks_an_edit_between_ask_and_tell(algo, problem)
 
 
 def test_eliminate_duplicates_copies_carry_their_originals_rank():
@@ -739,28 +748,15 @@ def test_a_checkpoint_written_before_getstate_existed_loads_outside_the_loop(mon
     # review of 9f3a2f7: __getstate__ drops _in_next from new pickles only; a checkpoint
     # taken in a callback by the code before it (the whole __dict__, _in_next=True) still
     # made ask/tell trust the cached archive after loading
-    from pymoo.core.callback import Callback
-
     problem = get_problem("zdt1", n_var=4)
-
-    class Checkpoint(Callback):
-        def notify(self, algorithm):
-            if algorithm.n_gen == 4:
-                self.blob = dill.dumps(algorithm)
-
     with monkeypatch.context() as m:  # the pickling of the code before __getstate__
         m.setattr(NCMOWOA, "__getstate__", lambda self: self.__dict__.copy())
         m.delattr(NCMOWOA, "__setstate__", raising=False)
-        res = minimize(problem, NCMOWOA(pop_size=10), ("n_gen", 6), seed=1, callback=Checkpoint())
-        assert dill.loads(res.algorithm.callback.blob).__dict__["_in_next"] is True
-    algo = dill.loads(res.algorithm.callback.blob)
+        blob = _checkpoint_in_a_callback(problem)
+        assert dill.loads(blob).__dict__["_in_next"] is True
+    algo = dill.loads(blob)
     assert "_in_next" not in algo.__dict__
-    pop = algo.ask()
-    Evaluator().eval(problem, pop)
-    algo.pop[0].set("X", np.zeros(4))
-    algo.pop[0].set("F", np.array([0.0, 1.0]))
-    algo.tell(infills=pop)
-    np.testing.assert_array_equal(algo._cache[2], algo.pop.get("F"))
+    assert _ranks_an_edit_between_ask_and_tell(algo, problem)
 
 
 def test_repr_of_an_instance_from_before_crowding_func_was_kept_does_not_claim_cd():

@@ -389,14 +389,14 @@ def test_a_plugin_that_does_not_load_or_build_says_which(plugins):
         get_algorithm("notalgo")
 
 
-def test_a_plugin_reaches_the_cli_and_a_sweeps_workers(tmp_path, scenario):
-    # a fresh process finds it by itself: the command line and loky's workers
+def _simulate_with_plugin(tmp_path, site):
+    """``uavobs simulate --algorithm myalgo`` (2 steps) in a fresh process with ``site`` on
+    its path; the run's .json record and the environment it ran in."""
     import json
     import os
     import subprocess
     from pathlib import Path
 
-    site = _plugin_dist(tmp_path / "site", {"myalgo": "uavobs_testplugin:build"})
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join([str(site), root, env.get("PYTHONPATH", "")])
@@ -405,7 +405,15 @@ def test_a_plugin_reaches_the_cli_and_a_sweeps_workers(tmp_path, scenario):
     cmd += ["--steps", "2", "--out", str(out), "--quiet"]
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    record = json.loads((out / "run_moo1_myalgo_seed0.json").read_text(encoding="utf-8"))
+    return json.loads((out / "run_moo1_myalgo_seed0.json").read_text(encoding="utf-8")), env
+
+
+def test_a_plugin_reaches_the_cli_and_a_sweeps_workers(tmp_path, scenario):
+    # a fresh process finds it by itself: the command line and loky's workers
+    import subprocess
+
+    site = _plugin_dist(tmp_path / "site", {"myalgo": "uavobs_testplugin:build"})
+    record, env = _simulate_with_plugin(tmp_path, site)
     assert record["planner"]["algorithm_plugin"]["version"] == "1.2"
     sweep = f"""
 from uavobs import Scenario
@@ -463,8 +471,6 @@ def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
     # the plugin tests above write the .dist-info folders by hand; here setuptools builds
     # one from the README's own TOML block and pip installs it (offline: no index, no build
     # isolation), and a fresh process finds the name, runs it and records its source
-    import json
-    import os
     import re
     import subprocess
     from pathlib import Path
@@ -502,14 +508,7 @@ def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     (info,) = site.glob("uavobs_readme_plugin-0.3.dist-info")
     assert "[uavobs.algorithms]" in (info / "entry_points.txt").read_text(encoding="utf-8")
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(site), str(root), env.get("PYTHONPATH", "")])
-    out = tmp_path / "cli"
-    cmd = [sys.executable, "-m", "uavobs", "simulate", "--algorithm", "myalgo"]
-    cmd += ["--steps", "2", "--out", str(out), "--quiet"]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    record = json.loads((out / "run_moo1_myalgo_seed0.json").read_text(encoding="utf-8"))
+    record, env = _simulate_with_plugin(tmp_path, site)
     assert record["planner"]["algorithm"] == "myalgo"
     assert record["planner"]["algorithm_plugin"] == {
         "entry_point": "mypackage.module:build",
