@@ -310,15 +310,12 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
         _check_overrides(name, overrides)
     if given and plugin:
         _check_builder_options(name, given)  # a builder without **options: before its call
-    if "termination" in overrides:
-        termination = overrides.pop("termination")
-    elif name in _HORIZON_NAMES and overrides.get("n_iter") is not None:
-        # the class's own rule for an explicit Tp without a termination (("n_gen", Tp + 1)):
-        # the paper's 30 would run Tp's schedule to its end and then on, at a = 0 (NCMOWOA),
-        # without mutation (MOPSO) or at d = 0 (MOEDO); the constructor checks the value
-        termination = None
-    else:
-        termination = default_termination()
+    # an explicit Tp: the class's own rule, ("n_gen", Tp + 1), for no termination or None
+    # (the paper's 30 would run Tp's schedule to its end and on, at a = 0 for NCMOWOA, without
+    # mutation for MOPSO, at d = 0 for MOEDO; pymoo's default test up to its 1000-generation
+    # cap); set once the constructor has checked the value
+    horizon = name in _HORIZON_NAMES and given.get("n_iter") is not None
+    termination = overrides.pop("termination", None if horizon else default_termination())
     try:
         algo = entry(int(pop_size), **overrides)
     except Exception as exc:
@@ -334,13 +331,9 @@ def get_algorithm(name: str, pop_size: int = DEFAULT_POP_SIZE, **overrides: Any)
         _check_overrides(name, given, type(algo))
     # set here, not given to the constructor: pymoo's NSGA2 (and so NSGA3 and MOPSO_CD)
     # overwrite a termination given to it with their default one; ``setup`` reads this
-    if termination is None and name in _HORIZON_NAMES and given.get("n_iter") is not None:
-        # n_iter = Tp with no termination, or termination=None (which the class itself reads
-        # as none given): the constructor's ("n_gen", Tp + 1), not pymoo's default test,
-        # which would run up to its 1000-generation cap with the schedule at its end
-        algo.termination = default_termination(int(given["n_iter"]))
-    else:
-        algo.termination = termination
+    if termination is None and horizon:
+        termination = default_termination(int(given["n_iter"]))
+    algo.termination = termination
     return algo
 
 
