@@ -103,8 +103,8 @@ from uavobs.algorithms._variables import check_vector_problem, sampling_setting
 from uavobs.algorithms.ncmowoa import (
     check_finite_start,
     distinct_first,
-    first_occurrence,
     optimum_rows,
+    rank_copies_as_originals,
 )
 
 VARIANTS = ("paper", "matlab")
@@ -523,14 +523,9 @@ class MOEDO(Algorithm):
             return survive(merged, n)
         X = merged.get("X").astype(float)
         kept = distinct_first(X, n, lambda idx, k: survive(merged[idx], k))
-        first = first_occurrence(X)
-        for i in kept[first[kept] != kept]:
-            # a copy that fills a place was ranked among the copies alone (a copy of a
-            # dominated point could come out rank 0 and lead the winners into the guide):
-            # it takes its original's rank, as in a ranking of the whole set, and the
-            # crowding pymoo gives a duplicate, 0 (it comes after every distinct point)
-            merged[i].set("rank", merged[first[i]].get("rank"))
-            merged[i].set("crowding", 0.0)
+        # a copy ranked among the copies alone could come out rank 0 and lead the winners
+        # into the guide
+        rank_copies_as_originals(merged, X, kept)
         return kept
 
     def _set_optimum(self, **kwargs) -> None:

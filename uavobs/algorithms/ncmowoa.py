@@ -291,6 +291,20 @@ def first_occurrence(X: np.ndarray) -> np.ndarray:
     return out
 
 
+def rank_copies_as_originals(pop: Population, X: np.ndarray, kept: np.ndarray) -> None:
+    """Give each copy among the survivors ``kept`` (indices into ``pop``, whose decision
+    vectors are the rows of X) its original's ``rank``, as in a ranking of the whole set,
+    and the crowding pymoo gives a duplicate, 0 (after every distinct point of its rank).
+
+    With ``eliminate_duplicates`` only distinct rows are ranked together; copies that fill
+    the places left were ranked among the copies alone, or not at all. Copies fill places
+    only once every distinct row survives, so each original has its rank."""
+    first = first_occurrence(X)
+    for i in kept[first[kept] != kept]:
+        pop[i].set("rank", pop[first[i]].get("rank"))
+        pop[i].set("crowding", 0.0)
+
+
 def optimum_rows(opt: ArrayLike, X: np.ndarray, F: np.ndarray) -> np.ndarray:
     """The optimum reported to the user: ``opt`` (indices of the first front) with each
     distinct decision vector once, in order of first occurrence; with one objective, the
@@ -827,14 +841,8 @@ class NCMOWOA(Algorithm):
                 ind.set("rank", k)
                 ind.set("crowding", cd[j])
         if self.eliminate_duplicates and X is not None and len(idx):
-            # copies that fill places are not ranked (only distinct rows compete): each
-            # takes its original's rank, as in a ranking of the whole archive, and the
-            # crowding pymoo gives a duplicate, 0 (stored only: NCESS and the leader do
-            # not read them)
-            first = first_occurrence(X)
-            for i in idx[first[idx] != idx]:
-                merged[i].set("rank", merged[first[i]].get("rank"))
-                merged[i].set("crowding", 0.0)
+            # stored only: NCESS and the leader do not read them
+            rank_copies_as_originals(merged, X, idx)
         return idx
 
     def _archive(self, check: bool = True) -> tuple[np.ndarray, ...]:
