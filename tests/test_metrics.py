@@ -202,3 +202,18 @@ def test_reference_front_is_the_non_dominated_set(points):
         assert not any(dominates(q, p) for q in F)
     for q in F:
         assert any(np.array_equal(p, q) or dominates(p, q) for p in front)
+
+
+def test_reference_scale_falls_back_per_objective():
+    # a review: one objective constant over the feasible grid used to drop both scales
+    from uavobs.metrics import gd_paper, reference_scale
+
+    assert reference_scale({}) is None
+    np.testing.assert_array_equal(reference_scale({"feasible_range": [4.0, 0.5]}), [4.0, 0.5])
+    np.testing.assert_array_equal(reference_scale({"feasible_range": [4.0, 0.0]}), [4.0, 1.0])
+    np.testing.assert_array_equal(
+        reference_scale({"feasible_range": [float("nan"), float("inf")]}), [1.0, 1.0]
+    )
+    # on a one-point front the first objective is still divided by its feasible range
+    ref, F = np.array([[1.0, 2.0]]), np.array([[3.0, 2.0]])
+    assert gd_paper(F, ref, reference_scale({"feasible_range": [4.0, 0.0]})) == 0.5

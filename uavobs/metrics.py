@@ -254,12 +254,14 @@ def grid_reference_front(
 def reference_scale(info: dict[str, Any]) -> np.ndarray | None:
     """The ``scale`` for scoring against a ``grid_reference_front`` front, from its ``info``.
 
-    Each objective's range over the feasible grid (``info["feasible_range"]``) when every
-    range is positive and finite, else None (then a flat axis of the front is divided by 1).
-    Pass it to ``gd_paper``, ``igd_paper`` and ``pymoo_indicators``: it only matters when
-    the reference front has no range in some objective (a one-point front).
+    Each objective's range over the feasible grid (``info["feasible_range"]``), where it is
+    positive and finite; 1 (raw units) for an objective that is constant over the feasible
+    grid (or has no finite range), so that such an objective does not take the other's
+    scale away. None when ``info`` has no ranges. Pass it to ``gd_paper``, ``igd_paper`` and
+    ``pymoo_indicators``: it only matters when the reference front has no range in some
+    objective (a one-point front).
     """
-    r = np.asarray(info.get("feasible_range", []), dtype=float)
-    if r.size == 0 or not np.all(np.isfinite(r) & (r > 0)):
+    r = np.asarray(info.get("feasible_range", []), dtype=float).reshape(-1)
+    if r.size == 0:
         return None
-    return r
+    return np.where(np.isfinite(r) & (r > 0), r, 1.0)
