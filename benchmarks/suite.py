@@ -216,17 +216,22 @@ def final_points(res: Any) -> tuple[np.ndarray, int, int]:
     Returns ``(P, n_opt, n_feasible)``: ``P`` of shape (k, n_obj) (k = 0 without a feasible
     point), the size of ``res.opt`` and its number of feasible members. pymoo's MOPSO-CD
     keeps an archive non-dominated in F alone, so infeasible members are filtered here for
-    every algorithm alike.
+    every algorithm alike. A feasible member with an infinite or NaN objective (no suite
+    problem gives one; a problem added to the suite might) has no distance to a front: it
+    counts in ``n_feasible`` but is left out of ``P``, so a run of only such members is
+    scored (NaN indicators, HV 0, the worst in the rank test) as a run without a feasible
+    result is, rather than aborting the whole suite.
     """
     opt = res.opt
     if opt is None or len(opt) == 0:
         return np.empty((0, 2)), 0, 0
-    F = np.atleast_2d(opt.get("F"))
+    F = np.atleast_2d(np.asarray(opt.get("F"), dtype=float))
     feas = np.asarray(opt.get("feas"), dtype=bool).reshape(-1)
     n_feas = int(feas.sum())
-    if n_feas == 0:
-        return np.empty((0, F.shape[1])), len(opt), 0
-    return reference_front(F[feas]), len(opt), n_feas
+    scored = feas & np.all(np.isfinite(F), axis=1)
+    if not scored.any():
+        return np.empty((0, F.shape[1])), len(opt), n_feas
+    return reference_front(F[scored]), len(opt), n_feas
 
 
 def equal_size_points(P: np.ndarray, k: int = EQUAL_SIZE, seed: int = 0) -> np.ndarray:
@@ -386,18 +391,21 @@ def _run_in_worker(path: str, *args: Any) -> dict[str, Any]:
 
 
 def _exact_rank_sum_p(x: np.ndarray, y: np.ndarray) -> float:
-    """Two-sided exact permutation p of the rank-sum U (mid-ranks for ties): the share of
-    all C(n_x + n_y, n_x) splits of the pooled sample whose U lies at least as far from its
-    null mean as the observed one."""
+    """Two-sided exact permutation p of the rank sum of x (mid-ranks for ties) over all
+    C(n_x + n_y, n_x) splits of the pooled sample: twice the smaller tail share, at most 1,
+    the convention of scipy's exact Mann-Whitney p and of ``scipy.stats.permutation_test``.
+    (With ties the null distribution need not be symmetric when n_x != n_y, where "at least
+    as far from the null mean" would give another p.)"""
     r = rankdata(np.concatenate([x, y]))  # inf ranks last; ties get their mid-rank
     n = len(x)
-    centre = n * (n + 1) / 2.0 + n * len(y) / 2.0  # null mean of the rank sum of x
-    observed = abs(r[:n].sum() - centre)
+    observed = r[:n].sum()
     splits = np.fromiter(
         itertools.chain.from_iterable(itertools.combinations(range(len(r)), n)), dtype=np.intp
     ).reshape(-1, n)
-    dev = np.abs(r[splits].sum(axis=1) - centre)
-    return float(np.mean(dev >= observed - 1e-9 * max(1.0, observed)))
+    sums = r[splits].sum(axis=1)
+    tol = 1e-9 * max(1.0, abs(observed))
+    tail = min(np.mean(sums <= observed + tol), np.mean(sums >= observed - tol))
+    return float(min(1.0, 2.0 * tail))
 
 
 def rank_sum_vs(x: np.ndarray, y: np.ndarray, alpha: float = ALPHA) -> tuple[float, str]:

@@ -138,17 +138,28 @@ def test_rank_sum_small_tied_samples_get_the_exact_permutation_p(suite):
     assert p == pytest.approx(0.1) and sign == "="
     # all runs infeasible (NaN = +inf, tied) against three equal values: also exactly 0.1
     assert suite.rank_sum_vs(np.full(3, np.nan), np.ones(3)) == (pytest.approx(0.1), "=")
-    # brute force over every split, 4 against 4 with ties between the samples
-    x, y = np.array([1.0, 1.0, 2.0, np.nan]), np.array([2.0, 3.0, 3.0, 3.0])
-    pooled = np.where(np.isnan(np.r_[x, y]), np.inf, np.r_[x, y])
-    from itertools import combinations
+    # against scipy's exact permutation test of the same statistic (every split), with ties
+    # between the samples, for equal and unequal sizes (a review: the unequal ones with ties
+    # had another two-sided convention than scipy's)
+    from scipy.stats import permutation_test, rankdata
 
-    from scipy.stats import rankdata
+    def rank_sum_of_x(a, b):
+        return rankdata(np.concatenate([a, b]))[: len(a)].sum()
 
-    r = rankdata(pooled)
-    dev = [abs(r[list(c)].sum() - 18.0) for c in combinations(range(8), 4)]
-    want = np.mean(np.array(dev) >= abs(r[:4].sum() - 18.0) - 1e-12)
-    assert suite.rank_sum_vs(x, y)[0] == pytest.approx(want)
+    for x, y in [
+        (np.array([1.0, 1.0, 2.0, np.nan]), np.array([2.0, 3.0, 3.0, 3.0])),
+        (np.array([1.0, 1.0, 1.0, 2.0, 2.0]), np.array([1.0, 2.0, 3.0])),
+        (np.array([1.0, 2.0]), np.array([1.0, 1.0, 1.0, 3.0, 3.0, 2.0])),
+    ]:
+        pooled = np.where(np.isnan(np.r_[x, y]), np.inf, np.r_[x, y])
+        ref = permutation_test(
+            (pooled[: len(x)], pooled[len(x) :]),
+            rank_sum_of_x,
+            permutation_type="independent",
+            n_resamples=np.inf,
+            alternative="two-sided",
+        )
+        assert suite.rank_sum_vs(x, y)[0] == pytest.approx(ref.pvalue)
     # no ties, or 11 seeds: scipy's p as before
     assert suite.rank_sum_vs(np.arange(3.0), np.arange(3.0) + 3)[0] == pytest.approx(0.1)
     p11, s11 = suite.rank_sum_vs(np.full(11, np.nan), np.ones(11))
@@ -180,6 +191,15 @@ def test_final_points_keeps_feasible_non_dominated(suite):
     P, n_opt, n_feas = suite.final_points(SimpleNamespace(opt=pop[[0]]))
     assert P.shape == (0, 2) and (n_opt, n_feas) == (1, 0)
     assert suite.final_points(SimpleNamespace(opt=None))[1:] == (0, 0)
+    # a review: a feasible member with an inf or NaN objective aborted the whole suite
+    odd = Population.new(
+        F=np.array([[np.inf, 1.0], [1.0, 2.0], [np.nan, 0.0]]), CV=np.zeros((3, 1))
+    )
+    P, n_opt, n_feas = suite.final_points(SimpleNamespace(opt=odd))
+    np.testing.assert_array_equal(P, [[1.0, 2.0]])
+    assert (n_opt, n_feas) == (3, 3)
+    P, _, n_feas = suite.final_points(SimpleNamespace(opt=odd[[0, 2]]))
+    assert P.shape == (0, 2) and n_feas == 2
 
 
 def test_equal_size_points_cut_large_fronts_by_pruning_crowding(suite):
