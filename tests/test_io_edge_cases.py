@@ -522,3 +522,70 @@ def test_reproduce_names_out_for_a_folder_in_the_way_and_the_lock(tmp_path, caps
     # the library: the same folder, refused by its parameter's name, before any cell
     with pytest.raises(ValueError, match=r"out_dir: cannot write .*sweep.lock: a folder has"):
         run_sweep([], str(tmp_path / "l" / "runs"))
+
+
+def _folder_of_length(root, length: int) -> str:
+    """A folder under ``root`` whose absolute path is ``length`` bytes long (made)."""
+    path = os.path.abspath(root)
+    while len(path) < length:
+        path = os.path.join(path, "d" * min(200, length - len(path) - 1))
+    assert len(path) == length
+    os.makedirs(path, exist_ok=True)
+    return path
+
+
+def test_names_and_paths_too_long_for_a_temporary_are_refused_at_the_exact_limit(tmp_path):
+    # a review: an --out within ~75 bytes of PATH_MAX passed the up-front checks, and the
+    # run then failed at its write with exit 1 ([Errno 36] File name too long)
+    from uavobs._io import _TEMPORARY_EXTRA, atomic_write_files, check_not_folders
+
+    name_max = os.pathconf(tmp_path, "PC_NAME_MAX")
+    path_max = os.pathconf(tmp_path, "PC_PATH_MAX")
+    longest = "n" * (name_max - _TEMPORARY_EXTRA)
+    atomic_write_files({tmp_path / longest: "x"})  # the longest name that can be written
+    assert (tmp_path / longest).read_text() == "x"
+    with pytest.raises(ValueError, match=rf"--out: cannot write .*too long \({name_max + 1} "):
+        check_not_folders([tmp_path / (longest + "n")], "--out")
+    folder = _folder_of_length(tmp_path, path_max - 1 - _TEMPORARY_EXTRA - len("/f"))
+    atomic_write_files({os.path.join(folder, "f"): "y"})  # the longest path
+    with pytest.raises(ValueError, match=rf"path is too long \({path_max} bytes"):
+        atomic_write_files({os.path.join(folder, "ff"): "z"})
+    assert sorted(os.listdir(folder)) == ["f"]
+
+
+def test_simulate_refuses_an_out_too_long_for_its_files_before_the_run(
+    tmp_path, capsys, monkeypatch
+):
+    import uavobs.simulation
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr(uavobs.simulation, "simulate", no_run)
+    out = _folder_of_length(tmp_path, os.pathconf(tmp_path, "PC_PATH_MAX") - 40)
+    argv = ["simulate", "--algorithm", "grid", "--steps", "1", "--quiet", "--out", out]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uavobs: error: --out: cannot write ") and "too long" in err
+    assert err.count("\n") == 1 and os.listdir(out) == []
+
+
+def test_a_write_set_waits_for_another_writer_holding_its_folder(tmp_path):
+    # a review: two concurrent simulate runs into one --out could interleave their five files
+    import fcntl
+    import threading
+
+    from uavobs._io import atomic_write_files
+
+    fd = os.open(tmp_path, os.O_RDONLY | os.O_DIRECTORY)
+    fcntl.flock(fd, fcntl.LOCK_EX)  # as another writer's rename phase does
+    writer = threading.Thread(
+        target=atomic_write_files, args=({tmp_path / "a.json": "a", tmp_path / "a.npz": "b"},)
+    )
+    writer.start()
+    writer.join(0.5)
+    assert writer.is_alive() and not (tmp_path / "a.json").exists()
+    os.close(fd)  # the other writer is done
+    writer.join(10)
+    assert not writer.is_alive() and (tmp_path / "a.json").read_text() == "a"
+    assert sorted(os.listdir(tmp_path)) == ["a.json", "a.npz"]

@@ -29,14 +29,57 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     atomic_write_files({os.fspath(path): data})
 
 
+_TEMPORARY_EXTRA = len("..") + 8 + len(".tmp")
+"""Bytes a temporary's name adds to its target's (".<target>." + 8 random + ".tmp")."""
+
+
+def _path_limit(path: str, key: str, default: int) -> int:
+    """``os.pathconf`` of the nearest existing folder above ``path`` (``default`` when the
+    system does not say)."""
+    folder = os.path.dirname(path)
+    while folder and not os.path.isdir(folder):
+        parent = os.path.dirname(folder)
+        if parent == folder:
+            break
+        folder = parent
+    try:
+        value = os.pathconf(folder or os.curdir, key)
+    except (OSError, ValueError):
+        return default
+    return default if value is None or value <= 0 else int(value)
+
+
 def check_not_folders(paths: Iterable[str | os.PathLike], name: str | None = None) -> None:
-    """Refuse target paths that are folders, before any work is done for them (ValueError;
-    ``name``, the option or argument the paths come from, leads the message)."""
+    """Refuse target paths that cannot be written as `atomic_write_files` writes them, before
+    any work is done for them (ValueError; ``name``, the option or argument the paths come
+    from, leads the message): a path that is a folder, and a path whose temporary file
+    (beside it, with a name `_TEMPORARY_EXTRA` bytes longer) would exceed the file system's
+    file-name or path length (NAME_MAX, PATH_MAX), which would otherwise fail only at the
+    write, after the work."""
+    lead = f"{name}: " if name else ""
     for path in paths:
         path = os.fspath(path)
         if os.path.isdir(path):
-            lead = f"{name}: " if name else ""
             raise ValueError(f"{lead}cannot write {path}: a folder has that name")
+        full = os.path.abspath(path)
+        name_max = _path_limit(full, "PC_NAME_MAX", 255)
+        parts = [p for p in full.split(os.sep) if p]
+        for i, part in enumerate(parts):
+            size = len(os.fsencode(part)) + (_TEMPORARY_EXTRA if i == len(parts) - 1 else 0)
+            if size > name_max:
+                raise ValueError(
+                    f"{lead}cannot write {path}: the name {part!r} is too long "
+                    f"({size} bytes with its temporary file's; the file system allows "
+                    f"{name_max})"
+                )
+        path_max = _path_limit(full, "PC_PATH_MAX", 4096)
+        size = len(os.fsencode(full)) + _TEMPORARY_EXTRA
+        if size >= path_max:  # PATH_MAX counts the terminating NUL
+            raise ValueError(
+                f"{lead}cannot write {path}: the path is too long ({size} bytes as an "
+                f"absolute path with its temporary file's name; the file system allows "
+                f"{path_max - 1})"
+            )
 
 
 def atomic_write_files(files: Mapping[str, bytes | str], remove_stale: bool = False) -> None:
@@ -51,6 +94,8 @@ def atomic_write_files(files: Mapping[str, bytes | str], remove_stale: bool = Fa
     cannot rule out: a SIGKILL in the microseconds between two renames, a power loss before
     the folder sync returns (where the file system refuses it, before it flushes), or a
     rename failing part-way, leaves some members new and the others old (each whole).
+    The renames hold a lock on their folders (`_folders_locked`), so two processes writing
+    sets into the same folder land one whole set after the other.
     A target that is a folder is refused before anything is written. With ``remove_stale``
     (the CLI's and the report's outputs; a sweep removes its cells' own when it starts,
     rather than scanning its folder at every save), temporaries of these targets that a
@@ -92,7 +137,7 @@ def atomic_write_files(files: Mapping[str, bytes | str], remove_stale: bool = Fa
                     raise
                 # a write's error (a full disk, a quota) carries no file name: name the target
                 raise OSError(exc.errno, exc.strerror, path) from exc
-        with _signals_held():
+        with _folders_locked(folders), _signals_held():
             while staged:
                 tmp, path = staged[0]
                 os.replace(tmp, path)
@@ -146,6 +191,45 @@ def _remove_stale_temporaries(path: str) -> None:
                         os.unlink(entry.path)
             except OSError:
                 pass
+
+
+class _folders_locked:
+    """Hold an exclusive ``flock`` on each folder (sorted, so that two writers cannot wait
+    on each other) for the block: two processes renaming sets into the same folder (two
+    ``simulate`` runs with one ``--out``) then land one whole set after the other, rather
+    than interleaving their files. Advisory, between writers that take it; where a folder
+    cannot be opened or locked (no ``fcntl``, a file system without flock), no lock."""
+
+    def __init__(self, folders: Iterable[str]) -> None:
+        self.folders = sorted(set(folders))
+        self.fds: list[int] = []
+
+    def __enter__(self) -> _folders_locked:
+        try:
+            import fcntl
+        except ImportError:  # not POSIX
+            return self
+        flag = getattr(os, "O_DIRECTORY", 0)
+        for folder in self.folders:
+            try:
+                fd = os.open(folder, os.O_RDONLY | flag)
+            except OSError:
+                continue
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+            except OSError:
+                os.close(fd)
+                continue
+            except BaseException:  # a Ctrl-C while waiting: release what is held
+                os.close(fd)
+                self.__exit__()
+                raise
+            self.fds.append(fd)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        while self.fds:
+            os.close(self.fds.pop())  # closing the last descriptor releases its flock
 
 
 def _sync_folder(folder: str) -> None:
