@@ -321,3 +321,36 @@ def test_bad_public_inputs_raise_errors_that_name_the_field():
         with pytest.raises(ValueError, match=r"n: grid points per axis must be an integer in"):
             control_grid(sc, n)
     assert control_grid(sc, 2).shape == (4, 2)
+
+
+def test_public_mmd_helpers_refuse_what_gives_inf_nan_or_a_constant_j_hat():
+    # each was accepted: kernel_bound = inf gave kappa = inf and J-hat = the cap at every
+    # point; m = True gave kappa for m = 1; a given kappa of NaN gave the cap everywhere and
+    # 0 gave J-hat = 0 ("observable") everywhere; j_hat's cap = 0 raised ZeroDivisionError
+    # and cap < 0 gave inf; empty sample sets gave NaN with numpy's warnings; a zero kernel
+    # width gave k(s, s) = NaN
+    from uavobs.observability import gaussian_kernel, kappa_threshold, mmd_biased_squared
+
+    with pytest.raises(ValueError, match=r"^kernel_bound: .* finite and > 0"):
+        kappa_threshold(100, 0.05, math.inf)
+    with pytest.raises(ValueError, match=r"^m: must be an integer >= 1, got True"):
+        kappa_threshold(True)
+    samples = CompoundEyeSamples.draw(np.random.default_rng(0), 10)
+    for kappa in (math.nan, math.inf, 0.0, -0.5):
+        with pytest.raises(ValueError, match=r"^kappa: must be"):
+            MMDObservability((20.0, 20.0), (280.0, 280.0), samples, 5.0, 0.01, kappa=kappa)
+    for cap in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match=r"^cap: must be"):
+            j_hat(0.0, 0.49, cap=cap)
+    with pytest.raises(ValueError, match=r"^kappa: must be"):
+        j_hat(0.1, math.nan)
+    with pytest.raises(ValueError, match=r"^x: expected shape \(m,\) with m >= 1"):
+        mmd_biased_squared([], [1.0, 2.0])
+    with pytest.raises(ValueError, match=r"^y: expected shape"):
+        mmd_biased_squared([1.0], np.empty((3, 0)))
+    with pytest.raises(ValueError, match=r"^beta: must be"):
+        gaussian_kernel(0.0, 0.0, 0.0)
+    # the values in range are unchanged
+    assert kappa_threshold(100, 0.05, 1.0) == pytest.approx(0.48759, abs=1e-5)
+    assert j_hat(0.0, 0.49) == 1e6 and gaussian_kernel(1.0, 1.0, 0.5) == 1.0
+    assert mmd_biased_squared([0.0], [0.0]) == 0.0

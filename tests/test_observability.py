@@ -266,3 +266,57 @@ def test_compound_eye_samples_are_read_only_checked_copies():
     for args, message in bad:
         with pytest.raises(ValueError, match=message):
             CompoundEyeSamples(*args)
+
+
+@pytest.mark.parametrize("chunk", [0, -1, -512])
+def test_map_refuses_a_chunk_below_one(chunk):
+    # -1 made range() step backwards, so J came back as np.empty's uninitialised memory
+    # (values such as 1e298 and 4e-310, read as a map); 0 raised numpy's unnamed
+    # "arg 3 must not be zero"
+    with pytest.raises(ValueError, match=r"^chunk: must be an integer >= 1"):
+        observability_map(extent=(0.0, 5.0, 0.0, 5.0), m=5, chunk=chunk)
+    small = observability_map(extent=(0.0, 5.0, 0.0, 5.0), m=5, chunk=1)
+    np.testing.assert_array_equal(small.J, observability_map(extent=(0.0, 5.0, 0.0, 5.0), m=5).J)
+
+
+def test_a_candidate_has_the_same_bits_in_any_batch_beyond_the_unscaled_orders():
+    # with p_max > 200 the moments went through the scaled recursion when the batch's
+    # largest order passed 200 and unscaled otherwise: 103 of these 400 candidates changed
+    # in the last bits with the other candidates of their batch (the class promises the
+    # same bits in any batch, which keeps the optimizer's ties exact)
+    samples = CompoundEyeSamples.draw(np.random.default_rng(0), 100)
+    obs = MMDObservability(
+        (20.0, 20.0), (60.0, 60.0), samples, (3.0, 3.0), math.radians(0.5), p_max=400
+    )
+    P = np.random.default_rng(3).uniform(0.0, 90.0, (400, 2))
+    together = obs.mmd_squared(P)
+    alone = np.array([obs.mmd_squared(p[None])[0] for p in P])
+    np.testing.assert_array_equal(together, alone)
+    direct = MMDObservability(
+        (20.0, 20.0), (60.0, 60.0), samples, (3.0, 3.0), math.radians(0.5), method="direct"
+    )
+    np.testing.assert_allclose(together, direct.mmd_squared(P), rtol=1e-9, atol=1e-15)
+
+
+def test_large_batches_are_evaluated_in_blocks_with_the_same_values(monkeypatch):
+    # the series path held several (n, m) arrays of the whole batch at once (pop_size and
+    # mmd_samples, both allowed up to 1e5, asked for 3 x 80 GB); now blocks of at most
+    # _CANDIDATE_CHUNK samples, whose values are those of the whole batch bit for bit
+    import tracemalloc
+
+    import uavobs.observability as ob
+
+    samples = CompoundEyeSamples.draw(np.random.default_rng(0), 500)
+    obs = MMDObservability((20.0, 20.0), (300.0, 300.0), samples, (5.0, 5.0), 0.01)
+    P = np.random.default_rng(1).uniform(0.0, 40.0, (2000, 2))
+    whole = np.array([obs.mmd_squared(P[s : s + 100]) for s in range(0, 2000, 100)]).ravel()
+    # raising=False: the name is new with the blocks
+    monkeypatch.setattr(ob, "_CANDIDATE_CHUNK", 1 << 16, raising=False)  # 131 candidates
+    tracemalloc.start()
+    try:
+        blocked = obs.mmd_squared(P)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    np.testing.assert_array_equal(blocked, whole)
+    assert peak < 4 * (1 << 16) * 8 + 2000 * 8 * 4  # a few blocks, never 2000 x 500 (8 MB)

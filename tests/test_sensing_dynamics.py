@@ -58,3 +58,16 @@ def test_barrier_hand_values():
     # the difference is wrapped: +2pi changes nothing
     g2 = barrier_constraint(np.array([1.3 + 2 * math.pi]), np.array([1.0]), np.array([0.2]), 0.12)
     assert g2[0] == pytest.approx(g[0])
+
+
+def test_nominal_position_broadcasts_over_positions():
+    # of an (n, 2) position array p[0] is the first position: it was read as every x and
+    # p[1] as every y, so two UAVs at (0, 0) and (10, 10) both went to (1, 10)
+    P = np.array([[0.0, 0.0], [10.0, 10.0]])
+    p, th = nominal_position(P, 0.0, np.array([2.0, 2.0]), np.array([0.0, 0.0]), 0.5)
+    np.testing.assert_array_equal(p, [[1.0, 0.0], [11.0, 10.0]])
+    for k in range(2):  # each row as the single-position call gives it
+        pk, _ = nominal_position(P[k], 0.0, 2.0, 0.0, 0.5)
+        np.testing.assert_array_equal(p[k], pk)
+    with pytest.raises(ValueError, match=r"^position: expected shape \(2,\)"):
+        nominal_position(np.zeros(3), 0.0, 2.0, 0.0, 0.5)

@@ -21,13 +21,18 @@ def nominal_position(
     """Noise-free next position and heading for candidate controls (vectorised).
 
     theta+ = theta + u2 dt; p+ = p + V [cos theta+, sin theta+] dt.
-    ``speed`` and ``turn_rate`` broadcast together; returns ``(p_next (..., 2), theta_next)``.
+    ``position`` (2,) or (..., 2), ``heading``, ``speed`` and ``turn_rate`` broadcast
+    together (positions by their leading axes); returns ``(p_next (..., 2), theta_next)``.
     """
     theta = propagate_heading(heading, turn_rate, dt)
     V = np.asarray(speed, dtype=float)
     p = np.asarray(position, dtype=float)
-    x = p[0] + V * np.cos(theta) * dt
-    y = p[1] + V * np.sin(theta) * dt
+    if p.shape[-1:] != (2,):
+        raise ValueError(f"position: expected shape (2,) or (..., 2) [m], got {p.shape}")
+    # p[..., 0], not p[0]: of an (n, 2) array p[0] is the first position, which was read as
+    # every x and p[1] as every y, silently
+    x = p[..., 0] + V * np.cos(theta) * dt
+    y = p[..., 1] + V * np.sin(theta) * dt
     # np.stack([x, y], axis=-1) (x and y have the broadcast shape), written in place
     p_next = np.empty(np.shape(x) + (2,), dtype=np.result_type(x, y))
     p_next[..., 0] = x

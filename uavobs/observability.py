@@ -55,6 +55,7 @@ SERIES_P_MAX = 128
 
 _TWO_PI = 2.0 * np.pi
 _DIRECT_CHUNK = 1 << 22  # elements of one (n, m, m) kernel block in the direct path
+_CANDIDATE_CHUNK = 1 << 22  # cloud samples (n m) of one block of candidates in mmd_squared
 _UNSCALED_MAX_ORDER = 200  # orders up to which the series moments go unscaled (see _moments)
 
 
@@ -64,12 +65,14 @@ def kappa_threshold(m: int, a: float = 0.05, B: float = 1.0) -> float:
     ``m`` samples per distribution, error rate ``a`` in (0, 1), kernel bound ``B`` > 0.
     kappa_threshold(100, 0.05, 1) = 0.48759...
     """
-    if not (isinstance(m, int | np.integer) and m >= 1):
+    # a bool is no sample count (True gave kappa for m = 1)
+    if not (isinstance(m, int | np.integer) and not isinstance(m, bool) and m >= 1):
         raise ValueError(f"m: must be an integer >= 1, got {m!r}")
     if not 0.0 < a < 1.0:
         raise ValueError(f"error_rate: the error rate a must be in (0, 1), got {a!r}")
-    if not B > 0.0:
-        raise ValueError(f"kernel_bound: the kernel bound B must be > 0, got {B!r}")
+    # finite: B = inf gave kappa = inf, and J-hat the cap at every point
+    if not (B > 0.0 and math.isfinite(B)):
+        raise ValueError(f"kernel_bound: the kernel bound B must be finite and > 0, got {B!r}")
     a = float(a)  # a numpy scalar would warn on the overflow below
     inv = 1.0 / a
     # ln(1/a) as -ln(a) where 1/a overflows (a < 5.6e-309): finite for every positive float
@@ -83,6 +86,7 @@ def _check_beta(beta: float) -> None:
 
 def gaussian_kernel(s: ArrayLike, t: ArrayLike, beta: float = 1.0) -> np.ndarray:
     """k(s, t) = exp(-(s - t)² / (2 beta²)), broadcasting."""
+    _check_beta(beta)  # beta = 0 gave NaN at s = t
     d = np.asarray(s, dtype=float) - np.asarray(t, dtype=float)
     return np.exp(-(d * d) / (2.0 * beta * beta))
 
@@ -148,11 +152,12 @@ def mmd_biased_squared(x: ArrayLike, y: ArrayLike, beta: float = 1.0) -> np.ndar
     ``x`` has shape (m,); ``y`` (m',) or (n, m'). Clipped at 0 against rounding.
     """
     x = np.asarray(x, dtype=float)
-    if x.ndim != 1:
-        raise ValueError(f"x: expected shape (m,), got {x.shape}")
+    if x.ndim != 1 or x.shape[0] < 1:
+        raise ValueError(f"x: expected shape (m,) with m >= 1, got {x.shape}")
     y_arr = np.asarray(y, dtype=float)
-    if y_arr.ndim not in (1, 2):
-        raise ValueError(f"y: expected shape (m,) or (n, m), got {y_arr.shape}")
+    if y_arr.ndim not in (1, 2) or y_arr.shape[-1] < 1:
+        # an empty sample set gave NaN (a mean of nothing) with numpy's warnings
+        raise ValueError(f"y: expected shape (m,) or (n, m) with m >= 1, got {y_arr.shape}")
     _check_beta(beta)
     Y = np.atleast_2d(y_arr)
     kxx = _self_mean_kernel(x[None, :], beta)[0]
@@ -168,8 +173,12 @@ def mmd_biased(x: ArrayLike, y: ArrayLike, beta: float = 1.0) -> np.ndarray | fl
 def j_hat(mmd_squared: ArrayLike, kappa: float, cap: float = J_CAP) -> np.ndarray | float:
     """J-hat = (kappa / MMD_b)² = kappa² / MMD_b², capped at ``cap`` where MMD_b -> 0.
 
-    A NaN MMD (from a NaN input) gives NaN, not the cap.
+    A NaN MMD (from a NaN input) gives NaN, not the cap. ``kappa`` and ``cap`` must be
+    finite and > 0.
     """
+    # cap = 0 raised ZeroDivisionError, cap < 0 gave inf; kappa NaN gave the cap everywhere
+    kappa = check_real("kappa", kappa, 0.0, low_open=True)
+    cap = check_real("cap", cap, 0.0, low_open=True)
     d2 = np.asarray(mmd_squared, dtype=float)
     floor = kappa * kappa / cap
     out = np.where(d2 > floor, kappa * kappa / np.maximum(d2, floor), cap)
@@ -394,8 +403,12 @@ class MMDObservability:
         self.bearing_std = float(bearing_std)
         self.expansion = float(expansion)
         self.beta = float(beta)
+        # a given kappa is checked as kappa_threshold's result would be: NaN or inf gave the
+        # cap at every point, 0 gave J-hat = 0 (observable) everywhere
         self.kappa = (
-            kappa_threshold(samples.m, error_rate, kernel_bound) if kappa is None else float(kappa)
+            kappa_threshold(samples.m, error_rate, kernel_bound)
+            if kappa is None
+            else check_real("kappa", kappa, 0.0, low_open=True)
         )
         self.method = method
         self.tol = float(tol)
@@ -439,10 +452,16 @@ class MMDObservability:
         return self._kxx
 
     @staticmethod
-    def _moments(v: np.ndarray, p: int) -> np.ndarray:
-        """M[:, n] = mean_j v_j^n e^{-v_j²/2} / sqrt(n!) for n < p; v of shape (n, m)."""
+    def _moments(v: np.ndarray, p: int, scaled: bool = False) -> np.ndarray:
+        """M[:, n] = mean_j v_j^n e^{-v_j²/2} / sqrt(n!) for n < p; v of shape (n, m).
+
+        ``scaled`` (or p > _UNSCALED_MAX_ORDER): by the scaled recursion, whose last bits
+        differ from the unscaled products'; `mmd_squared` chooses it by the evaluator's
+        p_max, never by a batch's largest order, so that a candidate's bits do not depend
+        on the other candidates of its batch.
+        """
         n, m = v.shape
-        if p > _UNSCALED_MAX_ORDER:
+        if scaled or p > _UNSCALED_MAX_ORDER:
             return MMDObservability._moments_scaled(v, p)
         # T_k = e^{-v²/2} v^k unscaled (|v| <= R_max[p_max] <= sqrt((p_max + 1) / 2), so
         # |v|^k < 1e270 for k < 200: no overflow), each row summed on its own
@@ -524,9 +543,23 @@ class MMDObservability:
 
         Each candidate's value depends on that candidate alone, not on the others in the
         batch (its own series order, row-wise sums): the same point gives the same value
-        bit for bit in any batch, so duplicates tie exactly, as with exact sums.
+        bit for bit in any batch, so duplicates tie exactly, as with exact sums. Which is
+        also why a large batch is evaluated in blocks of at most _CANDIDATE_CHUNK cloud
+        samples (n m), with the same values: memory stays bounded as in the exact sums.
         """
         P = np.atleast_2d(np.asarray(points, dtype=float))
+        rows = max(1, _CANDIDATE_CHUNK // self.samples.m)
+        if P.ndim == 2 and P.shape[0] > rows:
+            # whole batches held several (n, m) arrays at once: pop_size and mmd_samples,
+            # both allowed up to 1e5, asked for 3 x 80 GB
+            out = np.empty(P.shape[0])
+            for s in range(0, P.shape[0], rows):
+                out[s : s + rows] = self._mmd_squared_block(P[s : s + rows])
+            return out
+        return self._mmd_squared_block(P)
+
+    def _mmd_squared_block(self, P: np.ndarray) -> np.ndarray:
+        """`mmd_squared` of one block of candidate points P (n, 2)."""
         y = self.candidate_samples(P)
         n = y.shape[0]
         out = np.empty(n)
@@ -556,7 +589,11 @@ class MMDObservability:
                 # MMD_b² = sum_n (A_n - B_n)² (the feature map of the truncated series):
                 # no O(1) kernel means cancel, so the value keeps its relative precision
                 # down to the J-hat cap, where kxx + kyy - 2 kxy loses ~eps / MMD_b²
-                np.subtract(self._A[:p], self._moments(v, p), out=Dp)
+                # the scaled recursion whenever p_max allows orders beyond the unscaled
+                # range (as for the reference moments A): chosen by the batch's largest
+                # order, a candidate's bits changed with the other candidates of its batch
+                scaled = self._p_max > _UNSCALED_MAX_ORDER
+                np.subtract(self._A[:p], self._moments(v, p, scaled), out=Dp)
                 # the moments beyond each candidate's own order (n x p, built per call: a
                 # cached p_max x p_max table would grow with p_max, which has no bound)
                 Dp[np.arange(p)[None, :] >= p_own[:, None]] = 0.0
@@ -627,6 +664,9 @@ def observability_map(
     """
     x0, x1, y0, y1 = check_array("extent", extent, (4,), "(x0, x1, y0, y1) in m, finite")
     resolution = check_real("resolution", resolution, 0.0, low_open=True)
+    # a chunk <= 0 made range() step backwards (J left as np.empty's garbage) or raise
+    # numpy's unnamed "arg 3 must not be zero"
+    chunk = check_int("chunk", chunk, 1)
     if not (x1 > x0 and y1 > y0):
         raise ValueError(f"extent: need x0 < x1 and y0 < y1, got {extent!r}")
     rng = np.random.default_rng(0) if rng is None else rng
