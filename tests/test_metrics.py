@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pymoo.core.problem import Problem
 from pymoo.indicators.gd import GD
 from pymoo.indicators.igd import IGD
 
 from uavobs.metrics import (
     gd_paper,
+    grid_reference_front,
     igd_paper,
     itae,
     normalize_by_reference,
@@ -217,3 +219,112 @@ def test_reference_scale_falls_back_per_objective():
     # on a one-point front the first objective is still divided by its feasible range
     ref, F = np.array([[1.0, 2.0]]), np.array([[3.0, 2.0]])
     assert gd_paper(F, ref, reference_scale({"feasible_range": [4.0, 0.0]})) == 0.5
+
+
+# ---------------------------------------------------------------------------------------------
+# A review of grid_reference_front and the point checks
+# ---------------------------------------------------------------------------------------------
+
+
+class _Valley(Problem):
+    """Front x2 = 0 for every x1: f = (x1, 1 - sqrt(x1)), as ZDT1 with two variables."""
+
+    def __init__(self):
+        super().__init__(n_var=2, n_obj=2, xl=0.0, xu=1.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = np.column_stack([X[:, 0], 1.0 - np.sqrt(X[:, 0]) + X[:, 1] ** 2])
+
+
+def test_grid_reference_front_keeps_a_point_two_refinement_grids_share_once():
+    # 11 x 11 grid and 11 x 11 refinement: the front is x2 = 0 at x1 = 0, 0.02, ..., 1
+    # (51 points). Offsets added to each coarse centre put a shared point an ulp apart
+    # (0.01999999999999999 and 0.02000000000000002), so 16 of them were kept twice (67)
+    X, F, info = grid_reference_front(_Valley(), n=11, refine=11)
+    assert len(F) == info["n_front"] == 51
+    np.testing.assert_allclose(np.sort(X[:, 0]), np.linspace(0.0, 1.0, 51), atol=1e-15)
+    assert np.all(X[:, 1] == 0.0)
+    # on ZDT1 at the default resolution: 2,001 points (there were 2,382)
+    from pymoo.problems import get_problem
+
+    _, F, info = grid_reference_front(get_problem("zdt1", n_var=2))
+    assert info["n_front"] == 2001
+
+
+class _OnALine(Problem):
+    """f = (x1, x2) subject to x1 + x2 = 1: every point of the line is on the front."""
+
+    def __init__(self):
+        super().__init__(n_var=2, n_obj=2, n_eq_constr=1, xl=0.0, xu=1.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = X.copy()
+        out["H"] = X[:, 0] + X[:, 1] - 1.0
+
+
+def test_grid_reference_front_honours_equality_constraints():
+    # H was never evaluated, so the front was [[0, 0]], a point off the constraint
+    X, F, _ = grid_reference_front(_OnALine(), n=11, refine=0)
+    assert len(F) == 11
+    assert np.all(np.abs(X.sum(axis=1) - 1.0) <= 1e-4)
+
+
+class _Boxless(Problem):
+    def __init__(self, xl, xu):
+        super().__init__(n_var=2, n_obj=2, xl=xl, xu=xu)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = X.copy()
+
+
+@pytest.mark.parametrize(
+    ("xl", "xu"), [([0.0, -np.inf], [1.0, np.inf]), (None, None), ([0.0, 1.0], [1.0, 0.0])]
+)
+def test_grid_reference_front_needs_a_finite_box(xl, xu):
+    # infinite bounds gave a NaN "front" with a RuntimeWarning; no bounds an IndexError
+    with pytest.raises(ValueError, match=r"problem: grid_reference_front needs finite bounds"):
+        grid_reference_front(_Boxless(xl, xu), n=5, refine=0)
+
+
+@pytest.mark.parametrize("refine", [2, 3])
+def test_grid_reference_front_refuses_a_refinement_on_the_coarse_grid(refine):
+    # linspace(-1, 1, 2 or 3) cells are coarse grid points only: the front was the coarse
+    # one while the record said refine = 2 or 3
+    with pytest.raises(ValueError, match=r"refine: must be 0 \(no finer pass\) or an integer >= 4"):
+        grid_reference_front(_Valley(), n=5, refine=refine)
+
+
+class _Table(Problem):
+    """Three objectives looked up from a 3 x 3 table of the grid points of [0, 1]^2."""
+
+    TABLE = np.array(
+        [[2, 3, np.inf], [3, 1, 2], [1, 1, 0], [1, 2, 3], [np.inf, 0, 2], [np.inf, 1, 1]]
+        + [[2, 2, 2], [0, 3, 3], [1, 2, 0]],
+        dtype=float,
+    )
+
+    def __init__(self):
+        super().__init__(n_var=2, n_obj=3, xl=0.0, xu=1.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = self.TABLE[
+            np.rint(X[:, 0] * 2).astype(int) * 3 + np.rint(X[:, 1] * 2).astype(int)
+        ]
+
+
+def test_grid_reference_front_with_an_infinite_objective_in_three_objectives():
+    # moocore's pareto_rank (pymoo's NonDominatedSorting) dropped (inf, 0, 2), which no
+    # point dominates: nothing else has f2 = 0
+    _, F, _ = grid_reference_front(_Table(), n=3, refine=0)
+    assert sorted(map(tuple, F)) == [(0.0, 3.0, 3.0), (1.0, 1.0, 0.0), (np.inf, 0.0, 2.0)]
+
+
+@pytest.mark.parametrize(
+    "bad", [np.array([[1.0 + 5.0j, 0.0]]), [[1.0 + 1.0j, 0.0]], [["1", "0"]], [[object(), 1.0]]]
+)
+def test_points_that_are_not_real_numbers_are_refused(bad):
+    # gd_paper dropped the imaginary part (a ComplexWarning only) and read strings as numbers
+    with pytest.raises(ValueError, match=r"F must be"):
+        gd_paper(bad, REF)
+    with pytest.raises(ValueError, match=r"ref must be"):
+        igd_paper(APX, bad)

@@ -27,7 +27,7 @@ class Unconstrained(Problem):
 
 
 def test_grid_reference_front_of_an_unconstrained_problem():
-    X, F, info = grid_reference_front(Unconstrained(), n=21, refine=3)
+    X, F, info = grid_reference_front(Unconstrained(), n=21, refine=5)
     # the front is x1 = 0, f2 = 1 - sqrt(f1), every grid column x0 on it
     assert np.all(X[:, 1] == 0.0) and np.allclose(F[:, 1], 1.0 - np.sqrt(F[:, 0]))
     assert info["feasible_range"] == [1.0, 2.0] and len(F) >= 21
@@ -48,7 +48,7 @@ class NothingFeasible(Unconstrained):
         ({"n": 1}, ValueError, r"n: must be an integer >= 2, got 1"),
         ({"n": 0}, ValueError, r"n: must be an integer >= 2, got 0"),
         ({"n": 21.0}, TypeError, r"n: must be an integer >= 2, got 21.0"),
-        ({"refine": 1}, ValueError, r"refine: must be 0 \(no finer pass\) or an integer >= 2"),
+        ({"refine": 1}, ValueError, r"refine: must be 0 \(no finer pass\) or an integer >= 4"),
         ({"refine": -3}, ValueError, r"refine: must be an integer >= 0"),
         ({"chunk": 0}, ValueError, r"chunk: must be an integer >= 1"),
     ],

@@ -133,7 +133,7 @@ def test_front_quality_scores_a_one_point_front_by_the_feasible_range(monkeypatc
         return X[:1], seen["ref"], info
 
     monkeypatch.setattr(metrics, "grid_reference_front", one_point_front)
-    (row,) = front_quality(run, [1], ("nsga2",), alg_seeds=1, grid_n=41, refine=3)
+    (row,) = front_quality(run, [1], ("nsga2",), alg_seeds=1, grid_n=41, refine=5)
     assert row["feasible"]
     scale = reference_scale(seen["info"])
     assert scale is not None and np.all(scale > 0)

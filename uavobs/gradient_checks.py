@@ -33,7 +33,7 @@ __all__ = ["front_quality", "local_optima_rate", "states_from_run"]
 
 
 def _check_grid_args(n_grid: Any, refine: Any = 0) -> None:
-    """``n_grid`` an integer >= 2 and ``refine`` 0 or an integer >= 2, as ValueErrors naming
+    """``n_grid`` an integer >= 2 and ``refine`` 0 or an integer >= 4, as ValueErrors naming
     them (``grid_reference_front`` would name its own ``n``)."""
     try:
         check_grid_resolution(n_grid, refine, n_name="n_grid")

@@ -29,20 +29,19 @@ from scipy.spatial.distance import cdist
 
 from uavobs._checks import check_int
 from uavobs._itae import itae  # noqa: F401  (public here; lives below simulation)
+from uavobs.algorithms._survival import NonDominatedFronts
+from uavobs.algorithms.ncmowoa import constraint_violation
+from uavobs.decision import _as_front
 
 
 def _as_points(A: ArrayLike, name: str, n_obj: int | None = None) -> np.ndarray:
-    """Validate a point set: finite, non-empty, shape (n, n_obj) (a 1-D input is one point)."""
-    X = np.asarray(A, dtype=float)
-    given = X.shape
-    if X.ndim == 1:
-        X = X[None, :]
-    if X.ndim != 2 or X.shape[0] == 0 or X.shape[1] == 0:
-        raise ValueError(f"{name} must have shape (n, n_obj) with n, n_obj >= 1, got {given}")
+    """Validate a point set: finite, real, non-empty, shape (n, n_obj) (a 1-D input is one
+    point), as ``TopsisCritic`` validates a front: a complex number or a string is a
+    ValueError (``np.asarray(A, dtype=float)`` dropped the imaginary part with a warning and
+    parsed strings as numbers)."""
+    X = _as_front(A, name)
     if n_obj is not None and X.shape[1] != n_obj:
         raise ValueError(f"{name} must have {n_obj} objective columns, got {X.shape[1]}")
-    if not np.all(np.isfinite(X)):
-        raise ValueError(f"{name} must be finite (no NaN or inf)")
     return X
 
 
@@ -173,13 +172,37 @@ def pymoo_indicators(
 
 def check_grid_resolution(n: Any, refine: Any, n_name: str = "n") -> tuple[int, int]:
     """(n, refine) of a `grid_reference_front` call: ``n`` an integer >= 2, ``refine`` 0 (no
-    finer pass) or an integer >= 2 (``linspace(-1, 1, 1)`` would step one cell down-left
-    only); a TypeError (not an integer) or ValueError naming the field (``n_name`` for n)."""
+    finer pass) or an integer >= 4 (``linspace(-1, 1, refine)`` cells: 1 would step one cell
+    down-left only, 2 and 3 land on coarse grid points only, so no finer pass); a TypeError
+    (not an integer) or ValueError naming the field (``n_name`` for n)."""
     n = check_int(n_name, n, 2)
     refine = check_int("refine", refine, 0)
-    if refine == 1:
-        raise ValueError("refine: must be 0 (no finer pass) or an integer >= 2, got 1")
+    if refine in (1, 2, 3):
+        raise ValueError(
+            "refine: must be 0 (no finer pass) or an integer >= 4 (1 steps one cell down-left "
+            f"only, 2 and 3 land on the coarse grid only), got {refine}"
+        )
     return n, refine
+
+
+def _grid_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """The problem's bounds as finite float vectors with xl <= xu, else a ValueError."""
+    try:
+        xl = np.asarray(problem.xl, dtype=float).reshape(-1)
+        xu = np.asarray(problem.xu, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        xl = xu = np.full(0, np.nan)
+    if (
+        xl.shape != (2,)
+        or xu.shape != (2,)
+        or not np.all(np.isfinite(xl) & np.isfinite(xu))
+        or np.any(xl > xu)
+    ):
+        raise ValueError(
+            "problem: grid_reference_front needs finite bounds xl <= xu for both variables, "
+            f"got xl={problem.xl!r}, xu={problem.xu!r}"
+        )
+    return xl, xu
 
 
 def grid_reference_front(
@@ -194,51 +217,76 @@ def grid_reference_front(
     and ``feasible_range``: each objective's range (max - min) over the feasible points of
     the coarse grid, the scale for a one-point front (``normalize_by_reference``).
 
-    ``n`` is an integer >= 2, ``refine`` 0 (no finer pass) or an integer >= 2, ``chunk``
-    (points per evaluation call) an integer >= 1; a grid with no feasible point is a
-    ValueError, as there is no front to score against.
+    Feasible is pymoo's default: every ``G <= 0`` and every ``|H| <= 1e-4``. The coarse and
+    the finer points lie on one lattice (``refine - 1`` steps per coarse cell), so a point
+    two refinement grids share is evaluated and kept once.
+
+    ``n`` is an integer >= 2, ``refine`` 0 (no finer pass) or an integer >= 4, ``chunk``
+    (points per evaluation call) an integer >= 1; the bounds must be finite; a grid with
+    no feasible point is a ValueError, as there is no front to score against.
     """
     n, refine = check_grid_resolution(n, refine)
     chunk = check_int("chunk", chunk, 1)
-    xl, xu = np.asarray(problem.xl, dtype=float), np.asarray(problem.xu, dtype=float)
     if problem.n_var != 2:
         raise ValueError(f"problem: grid_reference_front needs 2 variables, got {problem.n_var}")
-    a, b = np.meshgrid(np.linspace(xl[0], xu[0], n), np.linspace(xl[1], xu[1], n))
-    X = np.column_stack([a.ravel(), b.ravel()])
+    xl, xu = _grid_bounds(problem)
+    # every point lies on one lattice of k fine steps per coarse cell, each variable's values
+    # computed once: refinement grids of neighbouring front points then share their points
+    # exactly (offsets added to each centre gave values an ulp apart, kept as two points)
+    k = max(refine - 1, 1)
+    axes = []
+    for lo, hi in zip(xl, xu, strict=True):
+        axis = np.linspace(lo, hi, (n - 1) * k + 1)
+        axis[::k] = np.linspace(lo, hi, n)  # the coarse grid exactly
+        axes.append(axis)
+
+    def at(I):
+        return np.column_stack([axes[0][I[:, 0]], axes[1][I[:, 1]]])
+
+    ia, ib = np.meshgrid(np.arange(n) * k, np.arange(n) * k)
+    I = np.column_stack([ia.ravel(), ib.ravel()])
+    X = at(I)
+    n_h = problem.n_eq_constr
+    wanted = ["F"] + (["G"] if problem.n_ieq_constr else []) + (["H"] if n_h else [])
 
     def front_of(X):
         F = np.empty((len(X), problem.n_obj))
         G = np.zeros((len(X), problem.n_ieq_constr))
+        H = np.zeros((len(X), n_h))
         for s in range(0, len(X), chunk):
+            out = problem.evaluate(
+                X[s : s + chunk], return_values_of=wanted, return_as_dictionary=True
+            )
+            F[s : s + chunk] = out["F"]
             if problem.n_ieq_constr:
-                out = problem.evaluate(X[s : s + chunk], return_values_of=["F", "G"])
-                F[s : s + chunk] = out[0]
-                G[s : s + chunk] = np.reshape(out[1], (-1, problem.n_ieq_constr))
-            else:
-                F[s : s + chunk] = problem.evaluate(X[s : s + chunk], return_values_of=["F"])
-        feas = np.all(G <= 0, axis=1)  # all True without constraints
-        Xf, Ff = X[feas], F[feas]
-        if len(Ff) == 0:
-            return Xf, Ff, np.full(F.shape[1], np.nan)
-        idx = NonDominatedSorting().do(Ff, only_non_dominated_front=True)
-        return Xf[idx], Ff[idx], np.ptp(Ff, axis=0)
+                G[s : s + chunk] = np.reshape(out["G"], (-1, problem.n_ieq_constr))
+            if n_h:
+                H[s : s + chunk] = np.reshape(out["H"], (-1, n_h))
+        # feasible as pymoo's defaults define it (|H| <= 1e-4), as for uavobs's algorithms
+        feas = constraint_violation(G, H, len(X))[1]  # all True without constraints
+        where = np.flatnonzero(feas)
+        if len(where) == 0:
+            return where, np.full(F.shape[1], np.nan), F
+        front = NonDominatedFronts().do(F[where], only_non_dominated_front=True)
+        return where[front], np.ptp(F[where], axis=0), F
 
-    Xc, Fc, f_range = front_of(X)
-    if len(Fc) == 0:
+    sel, f_range, F = front_of(X)
+    if len(sel) == 0:
         raise ValueError(
             f"problem: no feasible point on the {n} x {n} grid over its bounds, so no "
             "reference front (a finer grid, larger n, may find one)"
         )
+    Xc, Fc = X[sel], F[sel]
     n_eval = len(X)
     if refine:
-        h = (xu - xl) / (n - 1)
-        offs = np.linspace(-1.0, 1.0, refine)
-        du, dv = np.meshgrid(offs * h[0], offs * h[1])
+        offs = np.arange(-(refine - 1), refine, 2)  # linspace(-1, 1, refine) cells, in steps
+        du, dv = np.meshgrid(offs, offs)
         local = np.column_stack([du.ravel(), dv.ravel()])
-        Xr = np.clip((Xc[:, None, :] + local[None, :, :]).reshape(-1, 2), xl, xu)
-        Xr = np.unique(np.vstack([Xc, Xr]), axis=0)
+        Ir = np.clip((I[sel][:, None, :] + local[None, :, :]).reshape(-1, 2), 0, (n - 1) * k)
+        Xr = np.unique(np.vstack([Xc, at(Ir)]), axis=0)
         n_eval += len(Xr)
-        Xc, Fc, _ = front_of(Xr)
+        sel, _, F = front_of(Xr)
+        Xc, Fc = Xr[sel], F[sel]
     _, keep = np.unique(Fc, axis=0, return_index=True)
     keep = np.sort(keep)
     info = {
