@@ -40,7 +40,16 @@ from pathlib import Path
 import numpy as np
 
 from uavobs import Scenario
-from uavobs.gradient import G_MARGIN, GradientPlanner, StepModel, _evaluate, control_grid
+from uavobs.gradient import (
+    G_MARGIN,
+    NOT_COMPLEMENTARY,
+    SQP_COMPLEMENTARITY_TOL,
+    GradientPlanner,
+    StepModel,
+    _complementarity,
+    _evaluate,
+    control_grid,
+)
 from uavobs.simulation import simulate
 
 SQP = {  # MOO2: each on top of the planner's own SQP options (gradient.SQP_OPTIONS, its limits)
@@ -134,13 +143,24 @@ def per_call(objective: str, variants: dict, short: str, every: int, repeats: in
                 r = S(**args)
                 per[name].append(time.perf_counter() - t0)
                 last[name] = (np.asarray(r["x"]).reshape(n, 2), S.stats())
-        # derived: SQP, then IPOPT on the step only where SQP does not succeed (both times)
+                if name == plain:
+                    answer = r
+        # derived: SQP, then IPOPT on the step only where SQP does not succeed, or says so at
+        # a point that is no KKT point (the planner's rule, `SQP_COMPLEMENTARITY_TOL`; both
+        # times)
         sqp, ipopt = last[plain], last[IPOPT]
-        again = sqp[1].get("return_status") != "Solve_Succeeded"
+        tol = SQP_COMPLEMENTARITY_TOL * max(1.0, abs(float(np.asarray(answer["f"]).ravel()[0])))
+        sqp_said_success = sqp[1].get("return_status") == "Solve_Succeeded"
+        again = not sqp_said_success or _complementarity(answer, args) > tol
         last[hybrid] = (
             (  # IPOPT's stats, so "iterations ... of the last solver called" are IPOPT's
                 ipopt[0],
-                {**ipopt[1], "return_status": f"IPOPT after SQP: {ipopt[1].get('return_status')}"},
+                {
+                    **ipopt[1],
+                    "return_status": "IPOPT after SQP"
+                    + (f" ({NOT_COMPLEMENTARY})" if sqp_said_success else "")
+                    + f": {ipopt[1].get('return_status')}",
+                },
             )
             if again
             else sqp

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import pickle
+import re
 import sys
 
 import numpy as np
@@ -402,6 +403,22 @@ def test_payoff_skips_the_iterates_of_a_failed_call(short_run):
         ({"ipopt_options": [1]}, r"ipopt_options: must be a dict"),
         ({"ipopt_options": {"bogus_option": 1}}, r"ipopt_options: .*No such IPOPT option: bogus"),
         ({"ipopt_options": {"mu_init": -1.0}}, r'ipopt_options: .*"-1" is not a valid setting'),
+        # found by review: these said ".../casadi/core/function_internal.cpp:164: Error
+        # calling IpoptInterface::finalize" (CasADi's internals, no option, no reason), a
+        # TypeError "argument of type 'int' is not iterable", or were taken (error_on_fail,
+        # after which a failed call raised a CasADi RuntimeError out of plan())
+        ({"ipopt_options": {"tol": "x"}}, r"ipopt_options: CasADi/IPOPT refused tol='x': type mis"),
+        (
+            {"ipopt_options": {"jit": "maybe"}},
+            r"ipopt_options: CasADi/IPOPT refused jit='maybe': Illegal type for jit: OT_STRING",
+        ),
+        (
+            {"ipopt_options": {"mu_init": 0.1, "bogus_option": 1}},
+            r"ipopt_options: CasADi/IPOPT refused bogus_option=1: No such IPOPT option",
+        ),
+        ({"ipopt_options": {1: 2}}, r"ipopt_options: option names must be strings, got 1"),
+        ({"ipopt_options": {"error_on_fail": True}}, r"ipopt_options: error_on_fail is the plan"),
+        ({"weights": "ab"}, r"weights: expected two non-negative numbers, got 'ab'"),
         ({"solver": "newton"}, r"solver: must be one of ipopt, sqp, got 'newton'"),
         (
             {"solver": "sqp", "sqp_hessian": "bfgs"},
@@ -424,6 +441,8 @@ def test_analysis_helpers_check_their_arguments(short_run):
     for call, message in [
         (lambda: states_from_run(short_run, [1.7]), r"steps: each step must be an integer"),
         (lambda: states_from_run(short_run, "12"), r"steps: must be a sequence of integer steps"),
+        # found by review: a TypeError, "'int' object is not iterable"
+        (lambda: states_from_run(short_run, 5), r"steps: must be a sequence of integer steps"),
         (lambda: front_quality(st, n_grid=0), r"n_grid: must be an integer >= 2, got 0"),
         (lambda: front_quality(st, n_grid=2.5), r"n_grid: must be an integer >= 2, got 2.5"),
         (lambda: local_optima_rate(st, gap=float("nan")), r"gap: must be a finite number >= 0"),
@@ -743,3 +762,123 @@ def test_plan_n_evals_counts_the_solver_calls_objective_values(short_run, solver
     assert plan.info["sqp_retries"] == 0
     assert plan.n_evals == expected > 0
     assert len(plan.info["statuses"]) == 1  # one call, so the stats above are its own
+
+
+# ------------------------------------------------------------------ found by review (round 2)
+def _weighted_gap(planner, plan, problem, n=201):
+    """The plan's weighted value minus the best of an n x n grid's feasible points, in the
+    plan's own payoff normalisation."""
+    ideal, span = planner.normalisation(plan.info["payoff_F"])
+    Fg, gg = _numpy_FG(problem, control_grid(SC, n))
+    J_grid = planner.weighted_value(Fg[gg >= 0], ideal, span).min()
+    return planner.weighted_value(plan.objectives, ideal, span)[0] - J_grid
+
+
+@pytest.mark.parametrize("objective, step", [("separation", 0), ("fisher", 26)])
+def test_an_sqp_success_at_no_kkt_point_is_solved_again_by_ipopt(short_run, objective, step):
+    # qrqp (error_on_fail off) handed SQP multipliers on bounds that were not active, and SQP
+    # said "Solve_Succeeded" on a slope: MOO2's step 0 came out 1.9e-5 worse in the weighted
+    # value than the grid's best (the "2e-5" of the docstring), MOO3's step 26 0.10 worse
+    st = states_from_run(short_run, [step])[0]
+    problem = st.problem(objective)
+    planner = GradientPlanner(objective, solver="sqp", warm_start=False)
+    plan = planner.plan(st)
+    assert _weighted_gap(planner, plan, problem) <= 1e-8
+    ipopt = GradientPlanner(objective, warm_start=False).plan(st)
+    np.testing.assert_allclose(plan.control, ipopt.control, rtol=0, atol=1e-9)
+    assert plan.info["sqp_statuses"] == ["Not_Complementary"]  # gradient.NOT_COMPLEMENTARY
+    assert plan.info["sqp_retries"] == 1 and plan.info["statuses"] == ["Solve_Succeeded"]
+
+
+def test_complementarity_of_an_nlp_answer():
+    from uavobs.gradient import _complementarity
+
+    args = {"lbx": [0.0, 0.0], "ubx": [1.0, np.inf], "lbg": [0.0], "ubg": [np.inf]}
+    kkt = {"x": [1.0, 0.5], "lam_x": [2.0, 0.0], "g": [0.0], "lam_g": [-3.0]}
+    assert _complementarity(kkt, args) == 0.0  # upper bound of x0 and g's lower bound active
+    # a multiplier on x1's upper bound, which is infinite (distance 1), and on g's lower bound
+    # 0.25 away
+    assert _complementarity({**kkt, "lam_x": [2.0, 0.5]}, args) == 0.5
+    assert _complementarity({**kkt, "g": [0.25]}, args) == 0.75
+    assert _complementarity({**kkt, "x": [np.nan, 0.5]}, args) == math.inf
+
+
+def test_analysis_helpers_leave_a_planners_warm_starts_as_they_were(short_run):
+    # epsilon_front and front_quality set the planner's warm starts to {} and then to their
+    # own problem's payoff solutions: the planner's next step started elsewhere
+    sts = states_from_run(short_run, [10, 11, 12])
+    planner = GradientPlanner("moo2")
+    planner.plan(sts[0])
+    before = {k: tuple(a.copy() for a in v) for k, v in planner._warm.items()}
+    assert set(before) == {"weighted"}
+    epsilon_front(sts[2], planner=planner)
+    front_quality([sts[2]], planner=planner, n_grid=21, refine=0)
+    assert set(planner._warm) == set(before)
+    for key, arrays in before.items():
+        for a, b in zip(planner._warm[key], arrays, strict=True):
+            np.testing.assert_array_equal(a, b)
+    alone = GradientPlanner("moo2")
+    alone.plan(sts[0])
+    np.testing.assert_array_equal(planner.plan(sts[1]).control, alone.plan(sts[1]).control)
+
+
+def test_analysis_helpers_refuse_settings_beside_a_planner(short_run):
+    # they were silently ignored for the planner's (n_epsilon=3 gave the planner's 20-point
+    # sweep)
+    st = states_from_run(short_run, [5])[0]
+    planner = GradientPlanner("moo2", method="epsilon")
+    with pytest.raises(ValueError, match=r"planner: given with settings n_epsilon, n_refine"):
+        epsilon_front(st, planner=planner, n_epsilon=3, n_refine=0)
+    with pytest.raises(ValueError, match=r"planner: given with settings n_epsilon"):
+        front_quality([st], planner=planner, n_grid=21, refine=0, n_epsilon=3)
+    X, F = epsilon_front(st, n_epsilon=3, n_refine=0)  # without a planner they are its own
+    assert 1 <= len(F) <= 4
+
+
+def test_front_quality_checks_its_algorithms_before_any_work(short_run, monkeypatch):
+    # a string was read letter by letter ("got 'n'"), and a bad name was found only after
+    # the first state's epsilon front and 401 x 401 reference grid
+    st = states_from_run(short_run, [5])
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the epsilon front was started before the names were checked")
+
+    monkeypatch.setattr(GradientPlanner, "epsilon_points", no_work)
+    with pytest.raises(ValueError, match=r"algorithms: a sequence of registry names, e\.g\. \["):
+        front_quality(st, algorithms="ncmowoa")
+    with pytest.raises(ValueError, match=r"algorithms: algorithm: must be one of ncmowoa"):
+        front_quality(st, algorithms=["ncmowoa", "ncmowao"])
+
+
+@pytest.mark.parametrize("starts", [0, ()])
+def test_local_optima_rate_needs_a_multi_start(short_run, starts):
+    # with no spread start the multi-start reference solve had no copy and J_ref was the
+    # grid's alone (gaps of -0.98 against a 21-point grid, none counted worse)
+    st = states_from_run(short_run, [5])
+    with pytest.raises(ValueError, match=re.escape(f"planner: its starts={starts!r} give the")):
+        local_optima_rate(st, n_grid=21, planner=GradientPlanner("moo2", starts=starts))
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"j_cap": -1.0}, ValueError, r"j_cap: must be a finite number > 0, got -1.0"),
+        ({"j_cap": math.nan}, ValueError, r"j_cap: must be a finite number > 0, got nan"),
+        ({"series_tol": 0.0}, ValueError, r"series_tol: must be a finite number > 0, got 0.0"),
+        ({"p_max": 0}, ValueError, r"p_max: must be an integer >= 1, got 0"),
+        ({"scenario": None}, TypeError, r"scenario: expected a Scenario, got NoneType"),
+    ],
+)
+def test_step_model_checks_its_settings(kwargs, error, message):
+    # j_cap=-1 switched MOO1's cap off and NaN made it NaN (both taken), p_max=0 was an
+    # IndexError, a scenario of None an AttributeError
+    kwargs = {"scenario": SC, "objective": "mmd", **kwargs}
+    with pytest.raises(error, match=message):
+        StepModel(**kwargs)
+
+
+def test_step_model_solver_needs_a_copy():
+    model = StepModel(SC, "separation")
+    for n in (0, -1):  # an empty NLP, and a CasADi assertion about sparsity dimensions
+        with pytest.raises(ValueError, match=rf"n: must be an integer >= 1, got {n}"):
+            model.solver(n)

@@ -179,3 +179,42 @@ def test_a_missing_array_names_the_runs_arrays(scenario):
     with pytest.raises(AttributeError, match=r"no array or attribute 'objectives'; arrays: time, "):
         _ = run.objectives
     assert not hasattr(run, "objectives")
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        # found by review: a TypeError at the first step ("get_algorithm() got multiple
+        # values for keyword argument 'pop_size'"), and two options silently replaced by the
+        # planner's own (the step's algorithm seed; the termination from n_iter)
+        ({"pop_size": 10}, ValueError, r"algorithm_kwargs: pop_size is set by the planner"),
+        ({"seed": 3}, ValueError, r"algorithm_kwargs: seed is set by the planner, from the step"),
+        (
+            {"termination": ("n_gen", 1)},
+            ValueError,
+            r"algorithm_kwargs: termination is set by the planner, from the planner's n_iter",
+        ),
+        ({1: 2}, TypeError, r"algorithm_kwargs: option names must be strings, got 1"),
+    ],
+)
+def test_pareto_planner_refuses_options_it_sets_itself(kwargs, error, message):
+    for algorithm in ("ncmowoa", "nsga2"):
+        with pytest.raises(error, match=message):
+            ParetoPlanner(algorithm, "moo2", algorithm_kwargs=kwargs)
+
+
+def test_pareto_planner_algorithm_kwargs_must_be_a_dict():
+    # was "TypeError: 'int' object is not iterable"
+    with pytest.raises(TypeError, match=r"algorithm_kwargs: expected a dict of the algorithm's"):
+        ParetoPlanner("nsga2", algorithm_kwargs=5)
+
+
+@pytest.mark.parametrize("objective", [["mmd"], {"moo1": 1}])
+def test_planners_refuse_an_objective_that_is_no_string(objective):
+    # was "TypeError: unhashable type: 'list'" (resolve_objective's dict lookup)
+    from uavobs.gradient import GradientPlanner
+
+    for make in (GridPlanner, ParetoPlanner, GradientPlanner):
+        kw = {"objective": objective}
+        with pytest.raises(ValueError, match=r"objective: must be one of mmd, separation"):
+            make(**kw)

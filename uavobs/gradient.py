@@ -35,6 +35,7 @@ import contextlib
 import io
 import math
 import numbers
+import re
 import threading
 import time
 from collections.abc import Sequence
@@ -45,7 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from uavobs._checks import check_bool, check_real, is_integer
+from uavobs._checks import check_bool, check_int, check_real, is_integer
 from uavobs._plain import settings_repr
 from uavobs.estimation import RHO2_MIN
 from uavobs.observability import J_CAP, SERIES_P_MAX, SERIES_TOL, series_radius
@@ -95,7 +96,8 @@ SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 SOLVERS = ("ipopt", "sqp")
 """`GradientPlanner`'s ``solver`` values: IPOPT alone, or CasADi's SQP first (`SQP_OPTIONS`)
-with IPOPT from the same starts wherever the SQP call does not return "Solve_Succeeded"."""
+with IPOPT from the same starts wherever the SQP call does not return "Solve_Succeeded" at a
+complementary point (`SQP_COMPLEMENTARITY_TOL`)."""
 
 SQP_HESSIANS = ("exact", "limited-memory")
 """`GradientPlanner`'s ``sqp_hessian`` values (CasADi sqpmethod's ``hessian_approximation``)."""
@@ -116,6 +118,38 @@ still reached worse optima: ``python benchmarks/casadi_solvers.py``); the planne
 IPOPT's ``max_iter``, ``tol`` (as ``tol_pr`` and ``tol_du``) and, where it is L-BFGS, its
 ``hessian_approximation``; on MOO3 SQP takes L-BFGS whatever IPOPT's Hessian
 (`GradientPlanner`; the min-f1 payoff calls excepted: the exact Hessian, as IPOPT's)."""
+
+SQP_COMPLEMENTARITY_TOL = 1e-6
+"""``solver="sqp"``: a "Solve_Succeeded" counts only where `_complementarity` of its point is at
+most SQP_COMPLEMENTARITY_TOL max(1, |objective|) (the objectives are payoff-scaled, O(1));
+SQP's own successes measure <= 1e-14, its false ones 4e-3..0.7 on the paper loop's steps."""
+
+NOT_COMPLEMENTARY = "Not_Complementary"
+"""``sqp_statuses`` entry of an SQP call that returned "Solve_Succeeded" at a point whose
+multipliers and constraints are not complementary (`SQP_COMPLEMENTARITY_TOL`): no KKT point,
+so IPOPT solved the call again (counted in ``sqp_retries``)."""
+
+
+def _complementarity(r: dict[str, Any], args: dict[str, Any]) -> float:
+    """max_i |lam_i| d_i over the variables and constraints of one NLP call's answer ``r`` to
+    ``args``: d_i the distance of x_i (g_i) from the bound that the sign of its multiplier
+    names (CasADi: lam > 0 the upper, lam < 0 the lower; 1 for an infinite bound). 0 at a KKT
+    point; inf where anything is not finite."""
+    worst = 0.0
+    for v, lam, lo, hi in (("x", "lam_x", "lbx", "ubx"), ("g", "lam_g", "lbg", "ubg")):
+        val = np.asarray(r[v], dtype=float).ravel()
+        mul = np.asarray(r[lam], dtype=float).ravel()
+        lower = np.broadcast_to(np.asarray(args[lo], dtype=float).ravel(), val.shape)
+        upper = np.broadcast_to(np.asarray(args[hi], dtype=float).ravel(), val.shape)
+        if not (np.all(np.isfinite(val)) and np.all(np.isfinite(mul))):
+            return math.inf
+        with np.errstate(invalid="ignore"):
+            d_up = np.where(np.isfinite(upper), np.abs(upper - val), 1.0)
+            d_lo = np.where(np.isfinite(lower), np.abs(val - lower), 1.0)
+        c = np.where(mul > 0, mul * d_up, -mul * d_lo)
+        worst = max(worst, float(c.max(initial=0.0)))
+    return worst
+
 
 DEGENERATE_RTOL = 1e-8
 """A payoff-table range below DEGENERATE_RTOL max(1, |f*|) counts as a one-point front."""
@@ -159,10 +193,9 @@ def _pick(X: np.ndarray, *values: np.ndarray) -> int:
     return int(idx[0])
 
 
-def _check_ipopt_options(options: dict[str, Any]) -> None:
-    """Solve a one-variable problem with ``options`` (~1 ms) so that an option IPOPT or CasADi
-    refuses (an unknown name, a value out of range) is a ValueError here, naming
-    ``ipopt_options``, not a RuntimeError deep inside the first step."""
+def _probe_ipopt_options(options: dict[str, Any]) -> str | None:
+    """Solve a one-variable problem with ``options`` (~1 ms): None if CasADi and IPOPT take
+    them, else their reason (CasADi's source locations and assertion lines left out)."""
     x = _casadi().SX.sym("x")
     said = io.StringIO()
     # IPOPT explains a bad option through CasADi's Python print, i.e. sys.stdout: kept for the
@@ -175,12 +208,39 @@ def _check_ipopt_options(options: dict[str, Any]) -> None:
             error = None
         except RuntimeError as exc:
             error = str(exc)
-    if error is not None:
-        lines = [ln.strip() for ln in (said.getvalue() + "\n" + error).splitlines() if ln.strip()]
-        why = next((ln for ln in lines if "option" in ln.lower()), lines[0] if lines else "")
-        raise ValueError(f"ipopt_options: CasADi/IPOPT refused them: {why}")
-    if status == "Invalid_Option":
+    if error is None:
+        return "Invalid_Option" if status == "Invalid_Option" else None
+    lines = []
+    for ln in (said.getvalue() + "\n" + error).splitlines():
+        # ".../casadi/core/options.cpp:259: Assertion "..." failed:" and "Error calling
+        # IpoptInterface::finalize for 'uavobs_probe':" are CasADi's internals, not the reason
+        ln = _CASADI_LOCATION.sub("", ln.strip()).strip()
+        if ln and not _CASADI_NOISE.match(ln):
+            lines.append(ln)
+    why = next((ln for ln in lines if "option" in ln.lower()), lines[-1] if lines else "")
+    return why or "refused"
+
+
+_CASADI_LOCATION = re.compile(r"^(\S*[\\/])?[\w.]+\.(cpp|hpp|h):\d+:\s*")
+_CASADI_NOISE = re.compile(r"^(Assertion \".*\" failed:?|Error (calling|in) .*:)$")
+
+
+def _check_ipopt_options(options: dict[str, Any]) -> None:
+    """Solve a one-variable problem with ``options`` (~1 ms) so that an option IPOPT or CasADi
+    refuses (an unknown name, a value out of range or of the wrong type) is a ValueError
+    here, naming ``ipopt_options``, the option and the reason, not a RuntimeError deep inside
+    the first step."""
+    why = _probe_ipopt_options(options)
+    if why is None:
+        return
+    # name the option: the first one refused on its own (each alone, ~1 ms apiece)
+    for key, value in options.items():
+        alone = why if len(options) == 1 else _probe_ipopt_options({key: value})
+        if alone is not None:
+            raise ValueError(f"ipopt_options: CasADi/IPOPT refused {key}={value!r}: {alone}")
+    if why == "Invalid_Option":
         raise ValueError(f"ipopt_options: IPOPT refused one of {sorted(options)} (Invalid_Option)")
+    raise ValueError(f"ipopt_options: CasADi/IPOPT refused them: {why}")
 
 
 _PROBE_LOCK = threading.Lock()
@@ -278,16 +338,20 @@ class StepModel:
         p_max: int = SERIES_P_MAX,
         sqp_options: dict[str, Any] | None = None,
     ) -> None:
+        if not isinstance(scenario, Scenario):
+            raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
         objective = resolve_objective(objective)
         self.scenario = scenario
         self.objective = objective
         self.separation_cap = check_real(
             "separation_cap", separation_cap, 0.0, low_open=True, allow_inf=True
         )
-        self.j_cap = float(j_cap)
+        # as StepProblem and MMDObservability check them: j_cap = -1 switched the cap off,
+        # NaN made every J-hat NaN and p_max = 0 was an IndexError
+        self.j_cap = check_real("j_cap", j_cap, 0.0, low_open=True)
         # the numpy series' settings (MMDObservability tol, p_max), which params() checks
-        self.series_tol = float(series_tol)
-        self.p_max = int(p_max)
+        self.series_tol = check_real("series_tol", series_tol, 0.0, low_open=True)
+        self.p_max = check_int("p_max", p_max, 1)
         self._r_max = series_radius(self.series_tol, self.p_max)
         self.m = scenario.mmd_samples
         if objective == "mmd":
@@ -483,6 +547,7 @@ class StepModel:
         """
         if method not in ("ipopt", "sqpmethod"):
             raise ValueError(f"method: must be 'ipopt' or 'sqpmethod', got {method!r}")
+        n = check_int("n", n, 1)  # copies of u (-1 was a CasADi assertion, 0 an empty NLP)
         key = (n, bool(with_f2), method)
         with self._lock:
             if key not in self._solvers:
@@ -551,6 +616,8 @@ class _Solve:
     time: float
     sqp_retried: bool = False  # solver="sqp": SQP did not succeed, so IPOPT solved it again
     sqp_status: str | None = None  # solver="sqp": SQP's own return status (None: no SQP call)
+    complementarity: float = 0.0  # `_complementarity` of the call's point and multipliers
+    objective: float = math.nan  # the NLP's objective value at the returned point
 
 
 # ---------------------------------------------------------------------------------- planner
@@ -591,7 +658,9 @@ class GradientPlanner:
     ``solver="sqp"``: each NLP call goes first to CasADi's SQP (``sqpmethod`` with its active-set QP
     solver qrqp, `SQP_OPTIONS`, the exact Hessian or, where IPOPT uses it and on MOO3, L-BFGS;
     the same ``max_iter`` and ``tol``), and again to IPOPT, from the same starts, when SQP does not
-    return "Solve_Succeeded" (``Plan.info["sqp_retries"]``; the time, iterations and evaluations
+    return "Solve_Succeeded", or returns it at a point whose multipliers and constraints are not
+    complementary (`SQP_COMPLEMENTARITY_TOL`: no KKT point; ``sqp_statuses`` then says
+    `NOT_COMPLEMENTARY`) (``Plan.info["sqp_retries"]``; the time, iterations and evaluations
     are both calls'; ``statuses`` holds the status of the call whose result is used, SQP's or,
     after a retry, IPOPT's, and ``sqp_statuses`` SQP's own). IPOPT's ``max_iter``, ``tol`` and
     L-BFGS (``ipopt_options``' included) are SQP's too; IPOPT's other options are not (nor, on
@@ -607,7 +676,9 @@ class GradientPlanner:
     ~5.6x cheaper per call and ~2.4x per step (the median of 5 alternating loops each), with
     12 retries in the loop; its best copy was worse than IPOPT's on 1 of the 300 step
     problems (a local optimum 1.1e-3 worse in the weighted value). On MOO1 (L-BFGS, as IPOPT)
-    it is slower.
+    it is slower. These figures predate the complementarity check: on the paper loop's
+    steps, SQP's false successes (the 2e-5 MOO2 gap above was one, at step 0) go to IPOPT,
+    13 retries instead of 7 in the 300-step MOO2 loop, at the same median time per step.
     Its controls are other optima or the same ones to its tolerance, so the runs differ from
     IPOPT's. ``Plan.n_evals`` counts the solver calls' evaluations of the objective value (each
     over all copies of the call): IPOPT's ``n_call_nlp_f`` and SQP's ``n_call_nlp_fg``, which
@@ -676,7 +747,10 @@ class GradientPlanner:
             )
         if isinstance(starts, int | np.integer) and starts == 0 and not warm_start:
             raise ValueError("starts: need at least one start (starts >= 1 or warm_start)")
-        w = np.asarray(weights, dtype=float)
+        try:
+            w = np.asarray(weights, dtype=float)
+        except (TypeError, ValueError):
+            w = np.full(0, np.nan)  # e.g. "ab": numpy's message names no argument
         if w.shape != (2,) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(f"weights: expected two non-negative numbers, got {weights!r}")
         if not (is_integer(n_epsilon) and 2 <= n_epsilon <= 10_000):
@@ -701,6 +775,15 @@ class GradientPlanner:
             raise ValueError(f"n_refine: must be an integer >= 0, got {n_refine!r}")
         if ipopt_options is not None and not isinstance(ipopt_options, dict):
             raise ValueError(f"ipopt_options: must be a dict, got {ipopt_options!r}")
+        for key in ipopt_options or {}:
+            if not isinstance(key, str):
+                raise ValueError(f"ipopt_options: option names must be strings, got {key!r}")
+        if "error_on_fail" in (ipopt_options or {}):
+            # True turned every failed call into a CasADi RuntimeError out of plan()
+            raise ValueError(
+                "ipopt_options: error_on_fail is the planner's own (False): a failed solver "
+                "call is counted (Plan.info['solver_failures']) and recovered from, not raised"
+            )
         if ipopt_options:  # max_iter and tol are checked above
             _check_ipopt_options({"max_iter": max_iter, "tol": tol, **ipopt_options})
         self.objective = objective
@@ -845,7 +928,8 @@ class GradientPlanner:
     ) -> _Solve:
         """One NLP call over the copies X0 (n, 2) with weights a (n, 3), f1 <= eps (n,): IPOPT,
         or with ``solver="sqp"`` SQP first and IPOPT from the same starts where SQP does not
-        return "Solve_Succeeded" (the times, iterations and evaluations of both are summed)."""
+        return "Solve_Succeeded" at a complementary point (`SQP_COMPLEMENTARITY_TOL`; the times,
+        iterations and evaluations of both are summed)."""
         sc = model.scenario
         n = len(X0)
         ub_f1 = np.full(n, np.inf) if eps is None else np.asarray(eps, dtype=float)
@@ -862,22 +946,31 @@ class GradientPlanner:
         if lam_g0 is not None:
             args["lam_g0"] = np.asarray(lam_g0).T.ravel()
         if self.solver == "sqp":
-            first = self._call(model, model.solver(n, with_f2, "sqpmethod"), args, n)
+            first = self._call(model, model.solver(n, with_f2, "sqpmethod"), args, n, True)
             first.sqp_status = first.status
             if first.status == "Solve_Succeeded":
-                return first
+                tol = SQP_COMPLEMENTARITY_TOL * max(1.0, abs(first.objective))
+                if first.complementarity <= tol:
+                    return first
+                # qrqp (error_on_fail off) can hand back a QP answer whose multipliers name
+                # bounds that are not active; SQP then says "Solve_Succeeded" at a point that
+                # is no KKT point (a slope, not an optimum): IPOPT solves it again
+                first.sqp_status = NOT_COMPLEMENTARY
             res = self._call(model, model.solver(n, with_f2), args, n)
             res.time += first.time
             res.iterations += first.iterations
             res.n_evals += first.n_evals
             res.sqp_retried = True
-            res.sqp_status = first.status
+            res.sqp_status = first.sqp_status
             return res
         return self._call(model, model.solver(n, with_f2), args, n)
 
     @staticmethod
-    def _call(model: StepModel, S: Any, args: dict[str, Any], n: int) -> _Solve:
-        """One call of the solver ``S`` (an nlpsol of ``model``) on ``args``."""
+    def _call(
+        model: StepModel, S: Any, args: dict[str, Any], n: int, check_kkt: bool = False
+    ) -> _Solve:
+        """One call of the solver ``S`` (an nlpsol of ``model``) on ``args``; with
+        ``check_kkt`` (SQP's calls) its point's `_complementarity` too (else 0)."""
         sc = model.scenario
         with model._lock:  # see StepModel: one call of a solver at a time
             t0 = time.perf_counter()
@@ -887,6 +980,7 @@ class GradientPlanner:
         status = str(st.get("return_status", "unknown"))
         X = np.clip(np.asarray(r["x"]).reshape(n, 2), sc.xl, sc.xu)
         lam_g = np.asarray(r["lam_g"]).ravel()
+        f = np.asarray(r["f"], dtype=float).ravel()
         return _Solve(
             X=X,
             lam_x=np.asarray(r["lam_x"]).reshape(n, 2),
@@ -896,6 +990,8 @@ class GradientPlanner:
             iterations=int(st.get("iter_count", 0)),
             n_evals=int(st.get("n_call_nlp_f", st.get("n_call_nlp_fg", 0))),  # IPOPT, SQP
             time=elapsed,
+            complementarity=_complementarity(r, args) if check_kkt else 0.0,
+            objective=float(f[0]) if f.size else math.nan,
         )
 
     def _starts(self, role: str, scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -1220,6 +1316,37 @@ def _one_objective(objective: str | None, *sources: tuple[str, str | None]) -> s
     return named[0][1] if named else "separation"
 
 
+def _helper_planner(
+    planner: GradientPlanner | None, planner_kwargs: dict[str, Any], **defaults: Any
+) -> GradientPlanner:
+    """``planner``, or a new ``GradientPlanner(**defaults, **planner_kwargs)`` without one; both
+    is a ValueError (the settings given would be ignored for the planner's)."""
+    if planner is None:
+        return GradientPlanner(**defaults, **planner_kwargs)
+    if planner_kwargs:
+        raise ValueError(
+            f"planner: given with settings {', '.join(sorted(planner_kwargs))}, which only a new "
+            "planner takes and the given planner's would override; set them on the planner "
+            "or leave the planner out"
+        )
+    return planner
+
+
+@contextlib.contextmanager
+def scratch_warm_starts(planner: GradientPlanner):
+    """For the analysis helpers (`epsilon_front`, `front_quality`): inside, ``planner`` has no
+    warm starts (each problem is solved on its own) and plans nothing else (its lock is
+    held); after, its warm starts are as they were, so a planner lent to them plans its next
+    step as if it had not been."""
+    with planner._lock:
+        saved = planner._warm
+        planner._warm = {}
+        try:
+            yield planner
+        finally:
+            planner._warm = saved
+
+
 def epsilon_front(
     problem_or_state: StepProblem | StepState,
     objective: str | None = None,
@@ -1228,8 +1355,9 @@ def epsilon_front(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The epsilon-constraint Pareto front (X, F) of one step problem (feasible, NDS-filtered).
 
-    ``planner`` (or a new ``GradientPlanner(objective, method="epsilon", **planner_kwargs)``)
-    provides the solver settings; F is evaluated with the numpy ``StepProblem``. The step
+    ``planner`` (or a new ``GradientPlanner(objective, method="epsilon", **planner_kwargs)``;
+    settings with a planner are a ValueError) provides the solver settings, and its warm
+    starts are left as they were; F is evaluated with the numpy ``StepProblem``. The step
     model is the one ``objective``, the planner and a given ``StepProblem`` name (they must
     agree, else ValueError); MOO2 ("separation") when none does.
     """
@@ -1239,11 +1367,10 @@ def epsilon_front(
         ("the planner's", None if planner is None else planner.objective),
         ("the StepProblem's", given),
     )
-    if planner is None:
-        planner = GradientPlanner(objective=objective, method="epsilon", **planner_kwargs)
+    planner = _helper_planner(planner, planner_kwargs, objective=objective, method="epsilon")
     problem = _problem_of(problem_or_state, objective)
-    planner._warm = {}
-    X, _ = planner.epsilon_points(problem, planner._new_log())
+    with scratch_warm_starts(planner):
+        X, _ = planner.epsilon_points(problem, planner._new_log())
     F, G = _evaluate(problem, X)
     Xo, Fo, feasible = feasible_front(X, F, G)
     _, keep = np.unique(Fo, axis=0, return_index=True)

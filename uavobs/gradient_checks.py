@@ -19,7 +19,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavobs._checks import check_real
-from uavobs.gradient import GradientPlanner, _evaluate, _one_objective
+from uavobs.gradient import (
+    GradientPlanner,
+    _evaluate,
+    _helper_planner,
+    _one_objective,
+    scratch_warm_starts,
+)
 from uavobs.metrics import (
     check_grid_resolution,
     grid_reference_front,
@@ -69,14 +75,40 @@ def front_quality(
     ``algorithms`` (registry names, e.g. "ncmowoa") the algorithm's feasible first front on
     the same problem (seed = the state's ``algorithm_seed``) is scored too, under
     ``<name>_igd_pymoo`` etc. The step model is the one ``objective`` and ``planner`` name
-    (they must agree, else ValueError); MOO2 ("separation") when neither does.
+    (they must agree, else ValueError); MOO2 ("separation") when neither does. The solver
+    settings are ``planner``'s, or those of a new ``GradientPlanner(objective,
+    method="epsilon", **planner_kwargs)`` (settings with a planner are a ValueError); the
+    planner's warm starts are left as they were. ``algorithms`` are checked before any work.
     """
     _check_grid_args(n_grid, refine)
     objective = _one_objective(
         objective, ("the planner's", None if planner is None else planner.objective)
     )
-    if planner is None:
-        planner = GradientPlanner(objective=objective, method="epsilon", **planner_kwargs)
+    planner = _helper_planner(planner, planner_kwargs, objective=objective, method="epsilon")
+    if isinstance(algorithms, str | bytes):
+        raise ValueError(
+            f"algorithms: a sequence of registry names, e.g. [{algorithms!r}], got the string "
+            f"{algorithms!r}"
+        )
+    # built (and so checked) before any work: a misspelt name failed after the first
+    # state's epsilon front and reference grid
+    pareto = {}
+    for name in algorithms:
+        try:
+            pareto[name] = ParetoPlanner(name, planner.objective)
+        except ValueError as exc:
+            raise ValueError(f"algorithms: {exc}") from None
+    with scratch_warm_starts(planner):
+        return _front_quality(states, planner, n_grid, refine, pareto)
+
+
+def _front_quality(
+    states: Sequence[StepState],
+    planner: GradientPlanner,
+    n_grid: int,
+    refine: int,
+    pareto: dict[str, ParetoPlanner],
+) -> list[dict[str, Any]]:
     hv_point = np.array([1.1, 1.1])
     out = []
     for st in states:
@@ -111,8 +143,7 @@ def front_quality(
             "n_grid": n_grid,
             "refine": refine,
         }
-        for name in algorithms:
-            pp = ParetoPlanner(name, planner.objective)
+        for name, pp in pareto.items():
             t0 = time.perf_counter()
             algo = pp.solve(st.problem(planner.objective), st.algorithm_seed, st.scenario)
             row[f"{name}_time"] = time.perf_counter() - t0
@@ -180,7 +211,8 @@ def local_optima_rate(
     a worse local optimum when it fails, is infeasible, or
     (J_single - J_ref) / max(|J_ref|, 1e-3) > ``gap``. Returns the rate, the counts and the
     per-state gaps. ``planner`` (default: ``GradientPlanner(objective, weights=weights,
-    starts=5, warm_start=False)``) gives the solver settings, the multi-start's starts and,
+    starts=5, warm_start=False)``) gives the solver settings, the multi-start's starts (at
+    least one, else ValueError) and,
     unless ``objective``/``weights`` are given (then they must agree with it, else
     ValueError), the step model and w; without either, MOO2 and (0.5, 0.5).
     """
@@ -206,6 +238,13 @@ def local_optima_rate(
         raise ValueError(
             f"weights: {tuple(weights)!r} differ from the planner's {tuple(planner.weights)!r}; "
             "the planner's are used, so give one or the other"
+        )
+    n_spread = planner.starts if isinstance(planner.starts, int) else len(planner.starts)
+    if n_spread == 0:
+        # J_ref would be the grid's alone: the multi-start solve had no copy to run
+        raise ValueError(
+            f"planner: its starts={planner.starts!r} give the multi-start reference solve no "
+            "start; local_optima_rate needs starts >= 1 (the default planner has 5)"
         )
     w = np.asarray(planner.weights)
     gaps, worse, failures = [], 0, 0
@@ -268,7 +307,8 @@ def states_from_run(run: Run, steps: Sequence[int] | None = None) -> list[StepSt
     st = streams(int(run.seed))
     algo_seeds = np.random.default_rng(st["algorithm"]).integers(0, 2**31 - 1, size=K)
     out = []
-    if isinstance(steps, str | bytes):
+    if isinstance(steps, str | bytes) or (steps is not None and not hasattr(steps, "__iter__")):
+        # (a bare int was a TypeError, "'int' object is not iterable")
         raise ValueError(f"steps: must be a sequence of integer steps, got {steps!r}")
     for k in range(K) if steps is None else steps:
         if isinstance(k, bool) or not isinstance(k, int | np.integer):

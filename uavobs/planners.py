@@ -304,6 +304,35 @@ def _own_termination(algorithm):
     return None if t is None or isinstance(t, DefaultTermination) else t
 
 
+_PLANNERS_OWN = {
+    "pop_size": "the planner's pop_size=",
+    "termination": "the planner's n_iter= (the termination is ('n_gen', n_iter + 1))",
+    "seed": "the step's algorithm_seed (StepState.algorithm_seed, from the run's seed)",
+}
+"""Keywords of the algorithm that `ParetoPlanner` sets itself, so ``algorithm_kwargs`` must
+not: ``pop_size`` raised a TypeError at the first step, ``termination`` and ``seed`` were
+silently replaced by the planner's."""
+
+
+def _check_algorithm_kwargs(algorithm_kwargs: Any) -> None:
+    """``algorithm_kwargs`` a dict (or None) of string keys, none of them `_PLANNERS_OWN`."""
+    if algorithm_kwargs is None:
+        return
+    if not isinstance(algorithm_kwargs, dict):
+        raise TypeError(
+            "algorithm_kwargs: expected a dict of the algorithm's keyword options, got "
+            f"{algorithm_kwargs!r}"
+        )
+    for key in algorithm_kwargs:
+        if not isinstance(key, str):
+            raise TypeError(f"algorithm_kwargs: option names must be strings, got {key!r}")
+        if key in _PLANNERS_OWN:
+            raise ValueError(
+                f"algorithm_kwargs: {key} is set by the planner, from {_PLANNERS_OWN[key]}; "
+                "leave it out of algorithm_kwargs"
+            )
+
+
 class ParetoPlanner:
     """Run a registry algorithm on each step problem and pick by ``decision``.
 
@@ -315,6 +344,9 @@ class ParetoPlanner:
     separation, fisher) or a model name (moo1, moo2, moo3). Population and iterations come
     from the scenario (N, Tp) unless given, and so does NCMOWOA's spiral constant q
     (``scenario.spiral_q``) unless ``algorithm_kwargs`` sets ``spiral_q`` (`options`).
+    ``algorithm_kwargs`` (a dict of the algorithm's options) must leave out what the planner
+    sets itself: ``pop_size``, ``termination`` (``n_iter``) and ``seed`` (the step's
+    ``algorithm_seed``); a ValueError names them.
     ``decision`` defaults to TOPSIS-CRITIC; any pymoo ``DecisionMaking`` (an object whose
     ``do(F)`` returns the index of the pick in the feasible first front F, see `_pick`)
     replaces it. A registry name is read case-insensitively, as by ``get_algorithm``.
@@ -344,6 +376,7 @@ class ParetoPlanner:
         from uavobs.algorithms.registry import ALGORITHMS, default_termination
 
         self._template = None
+        _check_algorithm_kwargs(algorithm_kwargs)
         if isinstance(algorithm, Algorithm):
             if pop_size is not None or algorithm_kwargs:
                 raise ValueError(

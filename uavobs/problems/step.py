@@ -36,7 +36,8 @@ MODEL_OBJECTIVE = {"moo1": "mmd", "moo2": "separation", "moo3": "fisher"}
 
 def resolve_objective(objective: str) -> str:
     """A StepProblem objective from its own name or a model name (moo1, moo2, moo3)."""
-    name = MODEL_OBJECTIVE.get(objective, objective)
+    # a non-string (a list, a dict) is refused with the same message, not as unhashable
+    name = MODEL_OBJECTIVE.get(objective, objective) if isinstance(objective, str) else None
     if name not in OBJECTIVES:
         raise ValueError(
             f"objective: must be one of {', '.join(OBJECTIVES)} or "
