@@ -179,6 +179,12 @@ def j_hat(mmd_squared: ArrayLike, kappa: float, cap: float = J_CAP) -> np.ndarra
     # cap = 0 raised ZeroDivisionError, cap < 0 gave inf; kappa NaN gave the cap everywhere
     kappa = check_real("kappa", kappa, 0.0, low_open=True)
     cap = check_real("cap", cap, 0.0, low_open=True)
+    return _j_hat(mmd_squared, kappa, cap)
+
+
+def _j_hat(mmd_squared: ArrayLike, kappa: float, cap: float) -> np.ndarray | float:
+    """`j_hat` with ``kappa`` and ``cap`` known to be valid (MMDObservability checked them
+    once; the checks cost 3.5 us per evaluation, 0.4 % of the paper loop)."""
     d2 = np.asarray(mmd_squared, dtype=float)
     floor = kappa * kappa / cap
     out = np.where(d2 > floor, kappa * kappa / np.maximum(d2, floor), cap)
@@ -619,7 +625,7 @@ class MMDObservability:
     def j_hat(self, points: ArrayLike) -> np.ndarray:
         """J-hat = (kappa / MMD_b)² for candidate points (n, 2), capped at ``cap``."""
         # mmd_squared is (n,): j_hat gives an array, never its 0-d float
-        return cast(np.ndarray, j_hat(self.mmd_squared(points), self.kappa, self.cap))
+        return cast(np.ndarray, _j_hat(self.mmd_squared(points), self.kappa, self.cap))
 
 
 @dataclass(frozen=True, eq=False)  # == and hash by identity: fields hold arrays
