@@ -25,7 +25,9 @@ on the MOO3 loop's step problems: IPOPT, the planner's SQP (L-BFGS on MOO3) and 
 exact Hessian, which the planner used on MOO3 before and which stalls there.
 
     python benchmarks/casadi_solvers.py [--every 1] [--repeats 5] [--loops 3]
-        [--out benchmarks/results/casadi_solvers.txt]
+
+It prints its report; benchmarks/results/casadi_solvers.txt is that output of
+``--loops 5`` under its command line.
 """
 
 from __future__ import annotations

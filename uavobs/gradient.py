@@ -668,17 +668,15 @@ class GradientPlanner:
     (``"exact"`` or ``"limited-memory"``; only with ``solver="sqp"``) sets SQP's Hessian
     instead of that rule (the min-f1 payoff calls keep the exact one). It pays
     off on MOO2: on the 300-step paper loop's step problems (without warm multipliers), SQP is
-    ~9x cheaper per call than IPOPT, retries 12 of 300, and its best copy is never worse than a
-    201 x 201 grid's best by more than 2e-5 in the weighted value; in the loop itself it is
-    2.4-3.2x cheaper per step (three runs) and retries 7 (``python
-    benchmarks/casadi_solvers.py``). On MOO3, where with the exact Hessian SQP stalls on 3/4
-    of the calls (and, with the IPOPT retries, is slower than IPOPT alone), L-BFGS makes it
-    ~5.6x cheaper per call and ~2.4x per step (the median of 5 alternating loops each), with
-    12 retries in the loop; its best copy was worse than IPOPT's on 1 of the 300 step
-    problems (a local optimum 1.1e-3 worse in the weighted value). On MOO1 (L-BFGS, as IPOPT)
-    it is slower. These figures predate the complementarity check: on the paper loop's
-    steps, SQP's false successes (the 2e-5 MOO2 gap above was one, at step 0) go to IPOPT,
-    13 retries instead of 7 in the 300-step MOO2 loop, at the same median time per step.
+    ~9x cheaper per call than IPOPT, retries 13 of 300 (1 a false success), and its best copy
+    is never worse than a 201 x 201 grid's best by more than IPOPT's 6e-8 in the weighted
+    value; in the loop itself it is 2.4-3.2x cheaper per step (four runs) and retries 13
+    (``python benchmarks/casadi_solvers.py``). On MOO3, where with the exact Hessian SQP
+    stalls on 3/4 of the calls (and, with the IPOPT retries, is slower than IPOPT alone),
+    L-BFGS makes it ~5.5x cheaper per call and ~2.3x per step (the median of 5 alternating
+    loops each), with 11 retries in the loop; its best copy is never worse than IPOPT's by
+    more than 1e-9 (before the complementarity check, a false success was 1.1e-3 worse, taken
+    for a local optimum). On MOO1 (L-BFGS, as IPOPT) it is slower.
     Its controls are other optima or the same ones to its tolerance, so the runs differ from
     IPOPT's. ``Plan.n_evals`` counts the solver calls' evaluations of the objective value (each
     over all copies of the call): IPOPT's ``n_call_nlp_f`` and SQP's ``n_call_nlp_fg``, which
