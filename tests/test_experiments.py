@@ -1,4 +1,5 @@
 import contextlib
+import enum
 import os
 import re
 import signal
@@ -1209,3 +1210,87 @@ def test_a_cell_whose_dask_workers_died_is_named(tmp_path, monkeypatch):
     with pytest.raises(scheduler.KilledWorker) as one:
         run_sweep(cells, tmp_path, scheduler="tcp://127.0.0.1:8786")
     assert one.value.__notes__ == [f"in cell {cells[0].key}"]
+
+
+class _Resolution(enum.Enum):
+    COARSE = 5
+    FINE = 7
+
+
+class _ResolutionPlanner:
+    """A grid planner whose resolution comes from an enum member, a file or a callable."""
+
+    def __init__(self, resolution=_Resolution.FINE, table=None, rule=None, lut=None):
+        from uavobs.planners import GridPlanner
+
+        n = resolution.value
+        if table is not None:
+            n = int(open(table).read())
+        if rule is not None:
+            n = rule()
+        self._grid = GridPlanner("separation", n=n)
+
+    def plan(self, state):
+        return self._grid.plan(state)
+
+    def describe(self):
+        return self._grid.describe()
+
+
+def test_enum_path_and_partial_spec_values_enter_the_fingerprint(tmp_path):
+    # their settings are no public attributes: every member of an enum, every path and
+    # every partial had one fingerprint, and a sweep reused another value's cached run
+    import functools
+
+    def fingerprint(**spec):
+        (c,) = cells_for({"p": Scenario.paper()}, {"r": {"kind": _ResolutionPlanner, **spec}}, [0])
+        return c.fingerprint
+
+    coarse, fine = _Resolution.COARSE, _Resolution.FINE
+    assert fingerprint(resolution=coarse) != fingerprint(resolution=fine)
+    (tmp_path / "a").write_text("5")
+    (tmp_path / "b").write_text("7")
+    assert fingerprint(table=tmp_path / "a") != fingerprint(table=tmp_path / "b")
+    # a path and its text are one value
+    assert fingerprint(table=tmp_path / "a") == fingerprint(table=str(tmp_path / "a"))
+    assert fingerprint(rule=functools.partial(int, "5")) != fingerprint(
+        rule=functools.partial(int, "7")
+    )
+    out = tmp_path / "runs"
+    spec = {"kind": _ResolutionPlanner, "resolution": coarse}
+    run_sweep(cells_for({"p": Scenario.paper()}, {"r": spec}, [0], steps=1), out)
+    fine_cells = cells_for({"p": Scenario.paper()}, {"r": {**spec, "resolution": fine}}, [0], 1)
+    with pytest.raises(ValueError, match="computed for another scenario, planner"):
+        run_sweep(fine_cells, out)  # the COARSE run is not this cell's
+    with pytest.raises(ValueError, match="computed for another scenario, planner"):
+        load_results(fine_cells, out)
+
+
+def test_a_spec_dict_json_cannot_sort_or_write_is_fingerprinted_or_named():
+    from uavobs.experiments import Cell
+
+    def cell(lut, name="t"):
+        spec = {"kind": _ResolutionPlanner, "lut": lut}
+        (c,) = cells_for({"p": Scenario.paper()}, {name: spec}, [0])
+        assert c.fingerprint == c._compute_fingerprint()
+        assert c.fingerprint == Cell("p", Scenario.paper(), name, spec, 0).fingerprint
+        return c
+
+    # keys json cannot sort (str with int) or write (a tuple) were a bare TypeError naming
+    # no planner; a dict json writes keeps its fingerprint's text
+    assert len({cell(lut).fingerprint for lut in ({1: "a", "b": 2}, {(1, 2): 3}, {(1, 2): 4})}) == 3
+    assert '"lut": {"1": 5}' in _planner_text(cell({1: 5}))
+    loop: list = []
+    loop.append(loop)
+    spec = {"kind": _ResolutionPlanner, "lut": loop}
+    message = "planner 'loop': its spec cannot be written as the cache fingerprint's JSON"
+    with pytest.raises(ValueError, match=message):
+        cells_for({"p": Scenario.paper()}, {"loop": spec}, [0])
+    with pytest.raises(ValueError, match=message):
+        Cell("p", Scenario.paper(), "loop", spec, 0)
+
+
+def _planner_text(cell):
+    from uavobs.experiments import _json_text, _planner_doc
+
+    return _json_text(_planner_doc(cell.planner))

@@ -600,3 +600,22 @@ def test_mc_stats_of_one_value_has_no_std():
     st = mc_stats([3.0])
     assert st["mean"] == st["median"] == 3.0 and st["n"] == 1
     assert np.isnan(st["std"])
+
+
+def test_stats_refuse_samples_they_would_miscount_or_broadcast():
+    from uavobs.reproduce import paired
+
+    # one row of three values: n was 1 and the std NaN; a scalar was len()'s TypeError
+    with pytest.raises(
+        ValueError, match=r"x: must be a 1-D sample, got an array of shape \(1, 3\)"
+    ):
+        mc_stats([[1.0, 2.0, 3.0]])
+    assert mc_stats(3.0)["n"] == 1 and mc_stats(3.0)["mean"] == 3.0
+    # a one-value b was broadcast: a shift of 0.0 for three "pairs"; unequal lengths a
+    # numpy broadcasting error naming nothing
+    message = "a, b: paired samples must be 1-D and of one length"
+    for b in ([2.0], [1.0, 2.0]):
+        for f in (paired_shift, paired_test, paired):
+            with pytest.raises(ValueError, match=message):
+                f([1.0, 2.0, 3.0], b)
+    assert paired_shift([1.0, 2.0, 3.0], [0.0, 0.0, 0.0]) == 2.0

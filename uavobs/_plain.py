@@ -3,10 +3,13 @@ a decision rule, a termination): for run records and sweep fingerprints."""
 
 from __future__ import annotations
 
+import enum
+import functools
 import hashlib
 import inspect
 import math
 import numbers
+import os
 from typing import Any
 
 import numpy as np
@@ -21,11 +24,14 @@ def plain(obj: Any, depth: int = 4, _seen: frozenset[int] = frozenset()) -> Any:
 
     Numbers, strings and None stay (a non-finite float as its repr); numpy scalars become
     Python numbers; numeric arrays lists (or, above 10,000 entries, their dtype, shape and
-    SHA-256); lists, tuples and dicts are walked; functions and classes are named; any other
-    object becomes ``{"<class>": module.qualname, attribute: ...}`` over its public
-    attributes (``__dict__`` or ``__slots__``), ``depth`` levels deep and without cycles, so
-    two instances with the same settings describe alike and no memory address enters; a
-    pymoo ``Callback`` without its run state (``data``, ``is_initialized``).
+    SHA-256); lists, tuples and dicts are walked; functions and classes are named; an enum
+    member by its class and name, a path (``os.PathLike``) by its text, a
+    ``functools.partial`` by its function, arguments and keywords (their settings are not
+    public attributes, so all members of an enum, all paths and all partials would describe
+    alike); any other object becomes ``{"<class>": module.qualname, attribute: ...}`` over
+    its public attributes (``__dict__`` or ``__slots__``), ``depth`` levels deep and without
+    cycles, so two instances with the same settings describe alike and no memory address
+    enters; a pymoo ``Callback`` without its run state (``data``, ``is_initialized``).
     """
     if obj is None or isinstance(obj, bool | int | str):
         return obj
@@ -52,6 +58,21 @@ def plain(obj: Any, depth: int = 4, _seen: frozenset[int] = frozenset()) -> Any:
     if inspect.isroutine(obj) or inspect.isclass(obj):
         return f"<{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}>"
     name = f"{type(obj).__module__}.{type(obj).__qualname__}"
+    # settings kept where the public-attribute walk below does not see them: an enum
+    # member's name is private (``_name_``), a path's text is in private slots, and a
+    # partial's function and arguments are not in its ``__dict__``
+    if isinstance(obj, enum.Enum):
+        return f"<{name}.{obj.name}>"
+    if isinstance(obj, os.PathLike):
+        path = os.fspath(obj)
+        return os.fsdecode(path) if isinstance(path, bytes) else path
+    if isinstance(obj, functools.partial):
+        return {
+            "<class>": name,
+            "func": plain(obj.func, depth, _seen),
+            "args": plain(list(obj.args), depth, _seen),
+            "keywords": plain(dict(obj.keywords), depth, _seen),
+        }
     if depth <= 0 or id(obj) in _seen:
         return f"<{name}>"
     if hasattr(obj, "__dict__"):

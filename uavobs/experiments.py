@@ -239,7 +239,10 @@ class Cell:
             "seed": self.seed,
             "steps": self.steps,
         }
-        text = json.dumps(doc, sort_keys=True, default=_stable_json)
+        try:
+            text = _json_text(doc)
+        except ValueError as exc:
+            raise ValueError(f"planner {self.planner_name!r}: {exc}") from None
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
     def _identity(self) -> tuple[Any, ...]:
@@ -281,8 +284,41 @@ def _planner_doc(items: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
 
 
 def _json_text(value: Any) -> str:
-    """``value`` as the fingerprint's JSON writes it."""
-    return json.dumps(value, sort_keys=True, default=_stable_json)
+    """``value`` as the fingerprint's JSON writes it (`_json_ready`); a ValueError saying why
+    when it cannot be written (a list that holds itself)."""
+    try:
+        return json.dumps(_json_ready(value), sort_keys=True, default=_stable_json)
+    except (ValueError, RecursionError) as exc:
+        raise ValueError(
+            f"its spec cannot be written as the cache fingerprint's JSON ({exc})"
+        ) from None
+
+
+_JSON_KEYS = str | int | float | bool | None
+"""The dict keys json writes (as strings)."""
+
+
+def _json_ready(value: Any) -> Any:
+    """``value`` with every dict (in lists, tuples and dicts, not in objects, which `plain`
+    describes) whose keys json cannot write or sort (a tuple key; str and int keys in one
+    dict) as ``{"<dict>": [[key, value], ...]}``, the keys as `plain` gives them, in the
+    order of their JSON text: json.dumps stopped on such a spec with a TypeError naming
+    no planner. Every other value is written as before."""
+    if isinstance(value, list | tuple):
+        return [_json_ready(v) for v in value]
+    if not isinstance(value, dict):
+        return value
+    items = [(k, _json_ready(v)) for k, v in value.items()]
+    if all(isinstance(k, _JSON_KEYS) for k, _ in items):
+        try:
+            sorted(k for k, _ in items)
+        except TypeError:
+            pass
+        else:
+            return dict(items)
+    pairs = [[_stable_json(k), v] for k, v in items]
+    pairs.sort(key=lambda kv: json.dumps(kv[0], sort_keys=True, default=_stable_json))
+    return {"<dict>": pairs}
 
 
 def _fingerprint(scenario_text: str, planner_text: str, seed: int, steps: int | None) -> str:
@@ -395,7 +431,12 @@ def cells_for(
         steps = _int_in("steps", steps, 1, MAX_STEPS, f"an integer in [1, {MAX_STEPS}] or None")
     # one copy and one JSON text per planner spec and per scenario, shared by their cells
     specs = {pn: _spec_copy(spec, pn) for pn, spec in planners.items()}
-    spec_texts = {pn: _json_text(_planner_doc(spec)) for pn, spec in specs.items()}
+    spec_texts = {}
+    for pn, items in specs.items():
+        try:
+            spec_texts[pn] = _json_text(_planner_doc(items))
+        except ValueError as exc:
+            raise ValueError(f"planner {pn!r}: {exc}") from None
     cells = [
         Cell._built(sn, sc, pn, spec, seed, steps, (sc_text, spec_texts[pn]))
         for sn, sc in scenarios.items()

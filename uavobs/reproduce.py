@@ -83,9 +83,12 @@ REPORT_FILES = (
 def mc_stats(x: ArrayLike) -> dict[str, float]:
     """Mean, std (ddof=1), median, quartiles q1 and q3, and count of a Monte Carlo sample.
 
-    The sample must not be empty (ValueError); the std of one value is NaN (undefined with
-    ddof=1), not 0, which would read as a spread measured to be none."""
-    x = np.asarray(x, dtype=float)
+    The sample is one value or a 1-D sequence, not empty (ValueError); the std of one value
+    is NaN (undefined with ddof=1), not 0, which would read as a spread measured to be none."""
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    if x.ndim != 1:
+        # len() counted the rows while the statistics took every value
+        raise ValueError(f"x: must be a 1-D sample, got an array of shape {x.shape}")
     if x.size == 0:
         raise ValueError("x: need at least one value")
     q1, q3 = np.percentile(x, [25, 75])
@@ -109,6 +112,18 @@ def _finite_stats(x) -> dict[str, float]:
     return {"mean": nan, "std": nan, "median": nan, "q1": nan, "q3": nan, "n": 0}
 
 
+def _pair_arrays(a: ArrayLike, b: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` and ``b`` as float arrays of paired samples: 1-D and of one length (ValueError),
+    not broadcast against each other (a one-value ``b`` gave every a_i a pair)."""
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    if x.ndim != 1 or y.ndim != 1 or len(x) != len(y):
+        raise ValueError(
+            f"a, b: paired samples must be 1-D and of one length, got shapes {x.shape} and "
+            f"{y.shape}"
+        )
+    return x, y
+
+
 def paired_test(a: ArrayLike, b: ArrayLike) -> float:
     """Two-sided Wilcoxon signed-rank p-value of paired samples (same seeds -> same noise).
 
@@ -116,7 +131,7 @@ def paired_test(a: ArrayLike, b: ArrayLike) -> float:
     """
     from scipy.stats import wilcoxon
 
-    a, b = np.asarray(a, float), np.asarray(b, float)
+    a, b = _pair_arrays(a, b)
     if len(a) < 2:
         return float("nan")
     if np.all(a == b):
@@ -133,7 +148,8 @@ def paired_shift(a: ArrayLike, b: ArrayLike) -> float:
     the direction that test's p-value is about; the difference of the two medians is not
     (it can point the other way when most pairs do).
     """
-    d = np.asarray(a, float) - np.asarray(b, float)
+    x, y = _pair_arrays(a, b)
+    d = x - y
     i, j = np.triu_indices(len(d))
     return float(np.median(0.5 * (d[i] + d[j]))) if len(d) else float("nan")
 
@@ -153,7 +169,7 @@ def paired(a: ArrayLike, b: ArrayLike) -> dict[str, float]:
     shift a - b (`paired_shift`), ``n_lower`` / ``n_higher`` the pairs with a < b / a > b,
     ``n_zero`` the pairs with a == b (ranked by neither side: the test leaves them out).
     """
-    x, y = np.asarray(a, float), np.asarray(b, float)
+    x, y = _pair_arrays(a, b)
     ok = ~(np.isnan(x) | np.isnan(y))
     x, y = x[ok], y[ok]
     return {
