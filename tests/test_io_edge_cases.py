@@ -589,3 +589,38 @@ def test_a_write_set_waits_for_another_writer_holding_its_folder(tmp_path):
     writer.join(10)
     assert not writer.is_alive() and (tmp_path / "a.json").read_text() == "a"
     assert sorted(os.listdir(tmp_path)) == ["a.json", "a.npz"]
+
+
+def test_save_refuses_an_array_load_could_not_read_back(tmp_path, two_runs):
+    # found by review: an array of the caller's own (which load keeps) of object dtype was
+    # written with pickle (np.savez's default) and the pair then refused by Run.load; one
+    # named "file" failed in numpy ("multiple values for argument 'file'")
+    a, _ = two_runs
+    extra = {"labels": np.array(["x", None], dtype=object)}
+    with pytest.raises(ValueError, match="'labels' has dtype object"):
+        dataclasses.replace(a, arrays={**a.arrays, **extra}).save(tmp_path / "o")
+    with pytest.raises(ValueError, match="cannot be named 'file'"):
+        dataclasses.replace(a, arrays={**a.arrays, "file": np.zeros(2)}).save(tmp_path / "f")
+    assert not list(tmp_path.iterdir())  # refused before anything was written
+    # an array of the caller's own with a plain dtype (strings too) round-trips
+    own = {"tag": np.array(["a", "bc"]), "w": np.arange(3, dtype=np.float32)}
+    dataclasses.replace(a, arrays={**a.arrays, **own}).save(tmp_path / "ok")
+    back = Run.load(tmp_path / "ok")
+    for name, value in own.items():
+        assert back.arrays[name].dtype == value.dtype
+        np.testing.assert_array_equal(back.arrays[name], value)
+
+
+def test_a_longdouble_in_the_record_is_a_named_type_error(tmp_path, two_runs):
+    # found by review: np.longdouble.item() is the numpy scalar again, so json handed it
+    # back to json_value for ever: Run.save (and simulate's describe() check) died with a
+    # RecursionError
+    a, _ = two_runs
+    for value in (np.longdouble(0.5), np.array([1.0], dtype=np.longdouble)):
+        run = dataclasses.replace(a, meta={**a.meta, "x": value})
+        with pytest.raises(TypeError, match="longdouble value .* cannot be written to JSON"):
+            run.save(tmp_path / "r")
+    run = dataclasses.replace(a, meta={**a.meta, "f": np.float32(0.1), "n": np.int64(3)})
+    run.save(tmp_path / "r")
+    meta = Run.load(tmp_path / "r").meta
+    assert meta["f"] == float(np.float32(0.1)) and meta["n"] == 3

@@ -619,3 +619,52 @@ def test_stats_refuse_samples_they_would_miscount_or_broadcast():
             with pytest.raises(ValueError, match=message):
                 f([1.0, 2.0, 3.0], b)
     assert paired_shift([1.0, 2.0, 3.0], [0.0, 0.0, 0.0]) == 2.0
+
+
+def test_comparison_refuses_a_group_of_runs_with_other_times():
+    # found by review: runs of one step count but another dt were drawn over the first
+    # run's times, their median taken across different times
+    import dataclasses
+
+    import pytest
+
+    from uavobs.plots import plot_comparison
+
+    r = _plot_runs(steps=3, seeds=(0,))[0]
+    other = dataclasses.replace(r, scenario=r.scenario.replace(dt=1.0))
+    other = _with(other, time=1.0 * np.arange(r.n_steps + 1))
+    with pytest.raises(ValueError, match=r"groups\['g'\]: every run of a group must have the"):
+        plot_comparison({"g": [r, other]})
+    plot_comparison({"a": [r], "b": [other]})  # groups of their own: each on its own times
+
+
+def test_estimation_refuses_a_pcrlb_that_is_not_the_localization_bound():
+    # found by review: the full bound matrices (uavobs.pcrlb.pcrlb, the parameter's name) or
+    # a series of another length failed inside matplotlib with its own words, and a
+    # (K + 1, 2) array was drawn as two "PCRLB" lines
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from uavobs.pcrlb import pcrlb, pcrlb_localization
+    from uavobs.plots import plot_estimation
+
+    r = _plot_runs(steps=3, seeds=(0,))[0]
+    before = plt.get_fignums()
+    for bad in (pcrlb(r), pcrlb_localization(r)[1:], np.ones((r.n_steps + 1, 2))):
+        with pytest.raises(ValueError, match="pcrlb: expected the localization bound"):
+            plot_estimation(r, pcrlb=bad)
+    assert plt.get_fignums() == before
+    fig = plot_estimation(r, pcrlb=list(pcrlb_localization(r)))
+    assert len(fig.axes[1].get_lines()) == 2
+    plt.close(fig)
+
+
+def test_itae_bars_take_one_key_given_as_a_string():
+    # found by review: keys="itae_localization" was read as its characters (KeyError 'i')
+    import matplotlib.pyplot as plt
+
+    from uavobs.plots import plot_itae_bars
+
+    fig = plot_itae_bars({"a": {"itae_localization": [1.0, 3.0]}}, keys="itae_localization")
+    assert [ax.get_title() for ax in fig.axes] == ["itae_localization / 1e3"]
+    plt.close(fig)

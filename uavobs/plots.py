@@ -231,7 +231,20 @@ def plot_trajectory_and_turn_rate(run: Run) -> Figure:
 
 @_closed_on_error
 def plot_estimation(run: Run, pcrlb: np.ndarray | None = None) -> Figure:
-    """Fig. 12: (a) estimate track, (b) localization error, (c) bias error, (d) J-hat."""
+    """Fig. 12: (a) estimate track, (b) localization error, (c) bias error, (d) J-hat.
+
+    ``pcrlb``, if given, is the bound on the localization RMSE at each state, shape
+    (K + 1,) [m] (`uavobs.pcrlb.pcrlb_localization`), drawn over panel (b).
+    """
+    if pcrlb is not None:
+        bound = np.asarray(pcrlb, dtype=float)
+        if bound.shape != run.time.shape:
+            raise ValueError(
+                f"pcrlb: expected the localization bound at each of the run's "
+                f"{run.time.size} states, shape {run.time.shape} [m] "
+                f"(uavobs.pcrlb.pcrlb_localization(run)), got shape {bound.shape}"
+            )
+        pcrlb = bound
     fig, ax = _subplots(2, 2, figsize=(11, 8), constrained_layout=True)
     e = run.estimates
     ax[0, 0].plot(e[:, 0], e[:, 1], ".-", ms=2, lw=0.7, label="estimate")
@@ -306,6 +319,13 @@ def plot_comparison(
             raise ValueError(
                 f"groups[{label!r}]: every run of a group must have the same number of steps, "
                 f"got {sorted({r.n_steps for r in runs})}"
+            )
+        # the group is drawn over its first run's times: runs of another dt (the same step
+        # count) had their medians taken across different times, on the wrong time axis
+        if any(not np.array_equal(r.time, runs[0].time) for r in runs[1:]):
+            raise ValueError(
+                f"groups[{label!r}]: every run of a group must have the same times (dt), "
+                f"got dt {sorted({r.scenario.dt for r in runs})} s"
             )
     ncols = 4 if with_estimates else 3
     fig, ax = _subplots(1, ncols, figsize=(4.4 * ncols, 4), constrained_layout=True)
@@ -390,6 +410,8 @@ def plot_itae_bars(
     labels = list(table)
     if not labels:
         raise ValueError("table: need at least one algorithm")
+    if isinstance(keys, str):  # one key, not its characters (KeyError 'i' before)
+        keys = (keys,)
     fig, ax = _subplots(1, len(keys), figsize=(4.4 * len(keys), 3.8), constrained_layout=True)
     for a_, key in zip(np.atleast_1d(ax), keys, strict=True):
         vals, counts = [], []

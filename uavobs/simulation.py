@@ -277,9 +277,10 @@ class Run:
         """The bytes `save` writes, by file name: ``{path.npz: ..., path.json: ...}`` (for a
         caller that writes them together with other files, `uavobs._io.atomic_write_files`)."""
         base = _run_base(path)
+        arrays = _savable_arrays(self.arrays)
         buf = io.BytesIO()
-        # (numpy's stubs let a ** mapping fill allow_pickle; no array is named so)
-        np.savez_compressed(buf, **self.arrays)  # type: ignore[arg-type]
+        # (numpy's stubs let a ** mapping fill allow_pickle; `_savable_arrays` refuses the name)
+        np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]
         data = buf.getvalue()
         doc = self._json()
         doc["npz_sha256"] = hashlib.sha256(data).hexdigest()
@@ -349,6 +350,32 @@ class Run:
                 "step_time": a["step_time"],
             }
         )
+
+
+# names np.savez_compressed takes as its own arguments: an array so named is not an array
+_SAVEZ_ARGUMENTS = ("file", "allow_pickle")
+
+
+def _savable_arrays(arrays: dict[str, Any]) -> dict[str, np.ndarray]:
+    """``arrays`` as `Run.files` writes them; ValueError naming an array that `Run.load`
+    could not read back: one of object dtype (np.savez pickles it, and ``load`` reads with
+    ``allow_pickle=False``), or named as one of np.savez's own arguments (``file``, which
+    raised numpy's "got multiple values for argument 'file'", or ``allow_pickle``)."""
+    out = {}
+    for name, value in arrays.items():
+        if not isinstance(name, str) or name in _SAVEZ_ARGUMENTS:
+            raise ValueError(
+                f"Run.save: an array cannot be named {name!r} (names are strings other "
+                f"than {', '.join(map(repr, _SAVEZ_ARGUMENTS))})"
+            )
+        a = np.asanyarray(value)
+        if a.dtype.hasobject:
+            raise ValueError(
+                f"Run.save: array {name!r} has dtype {a.dtype}, which only pickle can write "
+                "and Run.load does not read (no pickle); give it a numeric, bool or string dtype"
+            )
+        out[name] = a
+    return out
 
 
 def _run_base(path: str | os.PathLike) -> str:
@@ -470,8 +497,12 @@ def json_value(obj: Any) -> Any:
     """JSON form of numpy scalars and arrays in a run's metadata (``json.dumps(default=)``);
     TypeError for anything else."""
     if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
+        value = obj.item()
+        # np.longdouble / np.clongdouble: item() gives the numpy scalar back, which json
+        # handed to this function again, for ever (a RecursionError out of Run.save)
+        if not isinstance(value, np.generic):
+            return value
+    elif isinstance(obj, np.ndarray):
         return obj.tolist()
     raise TypeError(f"Run.save: {type(obj).__name__} value {obj!r} cannot be written to JSON")
 
