@@ -150,3 +150,22 @@ def test_a_zero_dimensional_r_is_one_number():
     positions = np.array([[20.0, 20.0], [21.0, 22.0], [22.0, 25.0]])
     sc = Scenario.paper()
     np.testing.assert_array_equal(pcrlb(positions, sc, R=np.array(sc.R)), pcrlb(positions, sc))
+
+
+def test_the_range_along_a_line_at_the_target_stays_at_its_prior_and_a_circle_shrinks_it():
+    t = np.arange(301) * SC.dt
+    target = np.array(SC.target)
+    # flying straight at the target: every bearing is the same line, so the range along it
+    # keeps its prior 15 m (sqrt(tr) -> 15 as the cross-range variance goes to 0)
+    line = np.array(SC.uav_start) + np.outer(20.0 * t, [1.0, 1.0]) / np.sqrt(2.0)
+    line = line[np.hypot(*(line - target).T) > 60.0]
+    B = pcrlb(line, SC)
+    direction = np.array([1.0, 1.0]) / np.sqrt(2.0)
+    along = np.einsum("i,kij,j->k", direction, B[:, :2, :2], direction)
+    np.testing.assert_allclose(along, 15.0**2, rtol=1e-3)
+    assert pcrlb_localization(line, SC)[-1] > 14.99
+    # circling the target at 100 m: every direction is seen, the bound falls well below 1 m
+    circle = target + 100.0 * np.column_stack([np.cos(0.2 * t), np.sin(0.2 * t)])
+    loc = pcrlb_localization(circle, SC)
+    assert loc[-1] < 0.2 and np.all(np.diff(loc) <= 1e-12)
+    assert pcrlb_bias(circle, SC)[-1] < pcrlb_bias(line, SC)[-1]

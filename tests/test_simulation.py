@@ -218,3 +218,45 @@ def test_planners_refuse_an_objective_that_is_no_string(objective):
         kw = {"objective": objective}
         with pytest.raises(ValueError, match=r"objective: must be one of mmd, separation"):
             make(**kw)
+
+
+@pytest.mark.parametrize(
+    "field, value, match",
+    [
+        ("feasible", "no", r"Plan.feasible must be True or False"),  # was recorded True
+        ("feasible", None, r"Plan.feasible must be True or False"),  # was recorded False
+        ("front_size", 2.5, r"Plan.front_size must be an integer >= 1"),  # was truncated to 2
+        ("front_size", -3, r"Plan.front_size must be an integer >= 1"),  # was recorded
+        ("front_size", None, r"Plan.front_size must be an integer >= 1"),  # numpy's TypeError
+        ("n_evals", 1.7, r"Plan.n_evals must be an integer >= 0"),  # was truncated to 1
+        ("j_hat", None, r"Plan.j_hat one number"),  # was silently NaN
+        ("j_hat", "x", r"Plan.j_hat one number"),  # numpy's ValueError, naming nothing
+        ("objectives", ["a", "b"], r"Plan.objectives must be 2 numbers"),
+        ("info", [1], r"Plan.info must be a dict"),  # AttributeError 'list' ... 'get'
+        ("info", {"solver_failures": "x"}, r"Plan.info\['solver_failures'\] must be an int"),
+    ],
+)
+def test_a_malformed_plan_is_refused_by_field_not_recorded(scenario, field, value, match):
+    class Odd(FixedPlanner):
+        def plan(self, state):
+            plan = super().plan(state)
+            setattr(plan, field, value)
+            return plan
+
+    with pytest.raises(ValueError, match=r"planner Odd at step 0: .*" + match):
+        simulate(scenario, Odd([20.0, 0.1]), seed=0, steps=2)
+
+
+def test_a_plan_of_numpy_scalars_and_nan_is_recorded(scenario):
+    class Numpy(FixedPlanner):
+        def plan(self, state):
+            plan = super().plan(state)
+            plan.front_size, plan.feasible, plan.n_evals = np.int64(3), np.False_, np.int32(7)
+            plan.j_hat, plan.objectives = np.float64("nan"), np.array([np.nan, np.inf])
+            plan.info = {"solver_failures": np.int64(2)}
+            return plan
+
+    run = simulate(scenario, Numpy([20.0, 0.1]), seed=0, steps=2)
+    assert run.front_size.tolist() == [3, 3] and run.feasible.tolist() == [False, False]
+    assert run.n_evals.tolist() == [7, 7] and run.solver_failures.tolist() == [2, 2]
+    assert np.all(np.isnan(run.j_hat)) and run.summary()["infeasible_steps"] == 2

@@ -18,12 +18,13 @@ import math
 import os
 import time
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
+from uavobs._checks import is_integer
 from uavobs._io import atomic_write_files
 from uavobs._itae import itae
 from uavobs.dynamics import step as move
@@ -141,7 +142,9 @@ def _checked_plan(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.nda
     """``plan.control`` as a (2,) float array once the plan is checked, or an error naming
     the planner and step: the plan has the `_PLAN_FIELDS`, its control is finite and inside
     the scenario's bounds (the speed limits and the turn-rate limit of eq. 3; the closed
-    loop does not clip), its objectives are 2 numbers and its J-hat one."""
+    loop does not clip), its objectives are 2 numbers and its J-hat one (NaN allowed),
+    ``front_size`` an integer >= 1, ``feasible`` a bool, ``n_evals`` (if given) an integer
+    >= 0 and ``info`` (if given) a dict whose ``solver_failures`` is an integer >= 0."""
     who = f"planner {type(planner).__name__} at step {k}"
     missing = [f for f in _PLAN_FIELDS if not hasattr(plan, f)]
     if missing:
@@ -165,12 +168,51 @@ def _checked_plan(plan: Any, scenario: Scenario, k: int, planner: Any) -> np.nda
             f"{who}: Plan.control {u.tolist()} is outside the bounds V in "
             f"[{lo[0]:g}, {hi[0]:g}] m/s, turn rate in [{lo[1]:g}, {hi[1]:g}] rad/s"
         )
-    if np.shape(plan.objectives) != (2,) or np.ndim(plan.j_hat) != 0:
+    if (
+        np.shape(plan.objectives) != (2,)
+        or np.ndim(plan.j_hat) != 0
+        or not _real_array(plan.objectives)
+        or not _real_array(plan.j_hat)
+    ):
         raise ValueError(
             f"{who}: Plan.objectives must be 2 numbers (f1, f2) and Plan.j_hat one number "
             f"(NaN where not computed), got {plan.objectives!r} and {plan.j_hat!r}"
         )
+    # what the record stores as integers and bools: refused, not truncated (2.5 -> 2) or
+    # read by truth value ("no" -> True), and not left to numpy's errors, which name nothing
+    if not is_integer(plan.front_size) or plan.front_size < 1:
+        raise ValueError(
+            f"{who}: Plan.front_size must be an integer >= 1 (the size of the front the "
+            f"control was picked from), got {plan.front_size!r}"
+        )
+    if not isinstance(plan.feasible, bool | np.bool_):
+        raise ValueError(
+            f"{who}: Plan.feasible must be True or False (whether the control meets the "
+            f"barrier g >= 0), got {plan.feasible!r}"
+        )
+    n_evals = getattr(plan, "n_evals", 0)
+    if not is_integer(n_evals) or n_evals < 0:
+        raise ValueError(f"{who}: Plan.n_evals must be an integer >= 0, got {n_evals!r}")
+    info = getattr(plan, "info", None)
+    if info is not None and not isinstance(info, Mapping):
+        raise ValueError(f"{who}: Plan.info must be a dict (or None), got {info!r}")
+    failures = (info or {}).get("solver_failures", 0)
+    if not is_integer(failures) or failures < 0:
+        raise ValueError(
+            f"{who}: Plan.info['solver_failures'] must be an integer >= 0, got {failures!r}"
+        )
     return u
+
+
+def _real_array(value: Any) -> bool:
+    """True when ``value`` is a real number or an array of them (NaN and inf included; not
+    strings, None, bools or complex numbers, which the record's float arrays would turn
+    into an error naming nothing, or silently into NaN or 0/1)."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        return False
+    return a.dtype.kind in "iuf"
 
 
 @dataclass(eq=False)  # == is identity: fields hold arrays (== raised)
@@ -562,9 +604,12 @@ def simulate(
     ``Run.meta["filter"]``. ``initial_estimate`` (`INITIAL_ESTIMATES`): "scenario" starts
     the filter at ``scenario.estimate_start``; "random" draws the start from N(truth, P0)
     with the seed's own stream, so the initial error differs from seed to seed (recorded
-    in ``Run.meta["initial_estimate"]``; the start is ``estimates[0]``). Each plan's control
-    must be finite and within the scenario's bounds (ValueError naming the planner and the
-    step). Returns a ``Run``.
+    in ``Run.meta["initial_estimate"]``; the start is ``estimates[0]``; the first heading
+    stays `Scenario.initial_heading`, which with ``heading_start=None`` points at
+    ``scenario.estimate_start``, not at the random draw). Each plan's control
+    must be finite and within the scenario's bounds, and its other fields of their types
+    (`_checked_plan`; a ValueError naming the planner, the step and the field). Returns a
+    ``Run``.
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
