@@ -722,3 +722,95 @@ def test_repr_of_a_population_sampling_has_no_memory_address(cls):
     assert "sampling=<Population of 6>" in repr(algo) and " at 0x" not in repr(algo)
     res = minimize(get_problem("zdt1", n_var=3), algo, ("n_gen", 3), seed=1)
     assert repr(res.algorithm) == repr(algo)
+
+
+def _evaluated(problem, X):
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.core.population import Population
+
+    pop = Population.new(X=X)
+    Evaluator().eval(problem, pop)
+    return pop
+
+
+@pytest.mark.parametrize("cls", OURS)
+def test_a_callback_may_replace_a_member_of_pop_by_a_new_individual(cls):
+    # found by review: MOPSO failed with numpy's "inhomogeneous shape" ValueError (the new
+    # Individual has no velocity V); NSGA-II, NCMOWOA and MOEDO run on
+    p = get_problem("zdt1", n_var=4)
+
+    def replace(algorithm):
+        if algorithm.n_gen == 2:
+            pop = algorithm.pop.copy()
+            pop[0] = _evaluated(p, np.zeros((1, 4)))[0]
+            algorithm.pop = pop
+
+    res = minimize(p, cls(pop_size=10), ("n_gen", 5), seed=1, callback=replace)
+    assert res.algorithm.evaluator.n_eval == 50 and np.all(np.isfinite(res.F))
+
+
+def test_mopsos_new_particle_starts_at_rest():
+    from uavobs.algorithms.mopso import _velocities
+
+    p = get_problem("zdt1", n_var=3)
+    pop = _evaluated(p, np.full((3, 3), 0.5))
+    pop.set("V", np.ones((3, 3)))
+    pop[1] = _evaluated(p, np.zeros((1, 3)))[0]
+    np.testing.assert_array_equal(_velocities(pop, 3), [[1, 1, 1], [0, 0, 0], [1, 1, 1]])
+
+
+@pytest.mark.parametrize("cls", [MOPSO, MOEDO, lambda **k: MOEDO(variant="matlab", **k)])
+@pytest.mark.parametrize("change", ["add", "remove"])
+def test_a_callback_that_resizes_pop_is_refused_by_name(cls, change):
+    # found by review: numpy's "operands could not be broadcast" ValueError one generation
+    # later; MOPSO's personal bests and MOEDO's memoryless rows are one per slot
+    from pymoo.core.population import Population
+
+    p = get_problem("zdt1", n_var=4)
+
+    def resize(algorithm):
+        if algorithm.n_gen == 2:
+            extra = _evaluated(p, np.zeros((2, 4)))
+            pop = algorithm.pop
+            algorithm.pop = Population.merge(pop, extra) if change == "add" else pop[:-3]
+
+    with pytest.raises(ValueError, match=r"algorithm\.pop holds (12|7) .*not add or remove"):
+        minimize(p, cls(pop_size=10), ("n_gen", 5), seed=1, callback=resize)
+
+
+@pytest.mark.parametrize("variant", ["paper", "matlab"])
+@pytest.mark.parametrize("infills", ["none", "unevaluated", "empty"])
+def test_a_bad_first_or_later_tell_is_a_clear_error_and_can_be_retried(infills, variant):
+    # found by review: the first tell() without infills was "TypeError: object of type
+    # 'NoneType' has no len()" (NCMOWOA, MOEDO; the later ones were clear), unevaluated
+    # infills numpy's shape errors, an empty population an IndexError or AxisError
+    from pymoo.core.evaluator import Evaluator
+
+    p = get_problem("zdt1", n_var=3)
+    makers = [NCMOWOA, MOPSO, lambda **k: MOEDO(variant=variant, **k)]
+    match = {"none": "needs the evaluated infills", "empty": "got none",
+             "unevaluated": r"^infills: .*every solution evaluated.*10 of 10"}[infills]  # fmt: skip
+    for make in makers:
+        algo = make(pop_size=10)
+        algo.setup(p, termination=("n_gen", 2), seed=1)
+        for _ in range(2):  # the initial population's tell, then an iteration's
+            pop = algo.ask()
+            bad = {"none": None, "unevaluated": pop, "empty": pop[:0]}[infills]
+            with pytest.raises(ValueError, match=match):
+                algo.tell(infills=bad)
+            Evaluator().eval(p, pop)
+            algo.tell(infills=pop)  # the same step, now evaluated
+        ref = minimize(p, make(pop_size=10), ("n_gen", 2), seed=1)
+        np.testing.assert_array_equal(algo.pop.get("X"), ref.pop.get("X"))
+
+
+def test_the_leader_before_the_first_generation_is_a_clear_error():
+    # found by review: "TypeError: object of type 'NoneType' has no len()"
+    algo = NCMOWOA(pop_size=10)
+    with pytest.raises(ValueError, match="^leader: NCMOWOA has no population yet"):
+        algo.leader  # noqa: B018
+    algo.setup(get_problem("zdt1", n_var=3), termination=("n_gen", 3), seed=1)
+    with pytest.raises(ValueError, match="^leader: "):
+        algo.leader  # noqa: B018
+    algo.next()
+    assert algo.leader.shape == (3,)

@@ -256,3 +256,35 @@ def test_named_real_variables_with_bound_vectors_still_run(cls):
     res = minimize(NamedReals(), cls(pop_size=10), ("n_gen", 3), seed=1)
     assert res.F is not None and np.all(np.isfinite(res.F))
     assert ncmowoa_arrays(NamedReals(), pop_size=10, n_iter=2, seed=1).F.shape[1] == 2
+
+
+class Line(Problem):
+    def __init__(self, n_var):
+        super().__init__(n_var=n_var, n_obj=2, xl=-2.0, xu=2.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = np.column_stack([(X**2).sum(1), ((X - 1) ** 2).sum(1)])
+
+
+@pytest.mark.parametrize("cls", [NCMOWOA, MOPSO, MOEDO])
+@pytest.mark.parametrize("n_var, shape", [(3, (12, 2)), (1, (10,))])
+def test_a_sampling_array_of_another_width_is_refused_by_name(cls, n_var, shape):
+    # found by review: pymoo's bare "Input dimension 2 are not equal to n_var 3!"
+    # AssertionError at the first evaluation (gone under python -O), and MOPSO, which fills
+    # the swarm up to pop_size, numpy's "inhomogeneous shape" ValueError
+    sampling = np.zeros(shape)
+    with pytest.raises(ValueError, match=rf"^sampling: {cls.__name__} needs .*n_var = {n_var}"):
+        minimize(Line(n_var), cls(pop_size=10, sampling=sampling), ("n_gen", 3), seed=1)
+    with pytest.raises(ValueError, match=r"^sampling: NCMOWOA needs"):
+        ncmowoa_arrays(Line(n_var), pop_size=10, n_iter=2, seed=1, sampling=sampling)
+
+
+def test_mopso_refuses_a_non_finite_start_as_the_others_do():
+    # found by review: a NaN row of a sampling array flew as a NaN particle for the whole
+    # run (NaN velocity, NaN position), evaluated at every generation
+    problem = Line(3)
+    sampling = np.random.default_rng(0).random((10, 3))
+    sampling[4, 1] = np.nan
+    for cls in (NCMOWOA, MOPSO, MOEDO):
+        with pytest.raises(ValueError, match=rf"^{cls.__name__}: .*non-finite.*row 4 of 10"):
+            minimize(problem, cls(pop_size=10, sampling=sampling), ("n_gen", 3), seed=1)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["check_vector_problem"]
+import numpy as np
+
+__all__ = ["check_vector_problem", "check_infills"]
 
 
 def check_vector_problem(owner: str, problem: Any) -> None:
@@ -58,3 +60,31 @@ class _Described:
 
     def __repr__(self) -> str:
         return self.text
+
+
+def check_infills(owner: str, infills: Any, n_obj: int) -> None:
+    """ValueError unless ``infills`` (what ``tell`` received) is a non-empty population whose
+    every solution has its ``n_obj`` objective values F (evaluated).
+
+    pymoo's ``tell`` passes anything on: without this, ``tell()`` or unevaluated infills
+    failed deep in the first survival with a TypeError or numpy's shape errors.
+    """
+    if infills is None:
+        raise ValueError(f"{owner}.tell needs the evaluated infills: tell(infills=pop)")
+    if len(infills) == 0:
+        raise ValueError(
+            f"infills: {owner}.tell needs the evaluated solutions ask() gave, got none"
+        )
+    try:  # the usual case in one array (a per-solution loop cost ~2 us a solution)
+        F = np.asarray(infills.get("F"), dtype=float)
+    except (AttributeError, TypeError, ValueError):  # ragged (some have no F), or no Population
+        F = None
+    if F is not None and F.shape == (len(infills), n_obj):
+        return
+    missing = [i for i, ind in enumerate(infills) if np.size(ind.F) != n_obj]
+    if missing:
+        raise ValueError(
+            f"infills: {owner}.tell needs every solution evaluated (F of n_obj = {n_obj} "
+            f"values); {len(missing)} of {len(infills)} have none (the first: {missing[0]}): "
+            "evaluate them first, e.g. Evaluator().eval(problem, pop)"
+        )

@@ -99,7 +99,7 @@ from uavobs.algorithms._termination import (
     describe_termination,
     iterations_from_termination,
 )
-from uavobs.algorithms._variables import check_vector_problem, sampling_setting
+from uavobs.algorithms._variables import check_infills, check_vector_problem, sampling_setting
 from uavobs.algorithms.ncmowoa import (
     check_finite_start,
     distinct_first,
@@ -374,15 +374,16 @@ class MOEDO(Algorithm):
         pop = self.initialization.do(
             self.problem, self.pop_size, algorithm=self, random_state=self.random_state
         )
+        check_finite_start(pop.get("X"), self.problem, "MOEDO")
         if len(pop) < 2:
             raise ValueError(
                 f"sampling: MOEDO needs at least 2 initial solutions (each exploration move "
                 f"takes two distinct partners), got {len(pop)}"
             )
-        check_finite_start(pop.get("X"), self.problem, "MOEDO")
         return pop
 
     def _initialize_advance(self, infills=None, **kwargs) -> None:
+        check_infills("MOEDO", infills, self.problem.n_obj)
         if self.variant == "paper":
             survivors = self.survival.do(
                 self.problem, infills, n_survive=self.pop_size, random_state=self.random_state
@@ -421,6 +422,12 @@ class MOEDO(Algorithm):
     def _infill(self) -> Population:
         X = self.pop.get("X").astype(float)
         assert self.memoryless is not None  # set from the first generation on
+        if len(X) != len(self.memoryless):
+            raise ValueError(
+                f"MOEDO: algorithm.pop holds {len(X)} solutions, EDO's memoryless matrix "
+                f"{len(self.memoryless)} slots (one solution each): a callback, or a caller "
+                "between tell and ask, may replace solutions of pop but not add or remove any"
+            )
         if self.variant == "paper":
             assert self.is_winner is not None  # the paper variant's, set with memoryless
             winners, is_winner = X, self.is_winner
@@ -464,8 +471,7 @@ class MOEDO(Algorithm):
         return off
 
     def _advance(self, infills=None, **kwargs) -> None:
-        if infills is None:
-            raise ValueError("MOEDO uses ask-and-tell: tell() needs the evaluated infills")
+        check_infills("MOEDO", infills, self.problem.n_obj)
         n_asked = getattr(self, "_n_asked", None)
         if n_asked is not None and len(infills) != n_asked:
             # each offspring is the next memoryless row of its slot: another count would

@@ -34,7 +34,8 @@ from uavobs.algorithms._termination import (
     default_termination_for,
     describe_termination,
 )
-from uavobs.algorithms._variables import check_vector_problem, sampling_setting
+from uavobs.algorithms._variables import check_infills, check_vector_problem, sampling_setting
+from uavobs.algorithms.ncmowoa import check_finite_start
 
 #: Numerator of the hypercube fitness x / (particles in the cube); the paper uses x = 10.
 #: Roulette probabilities are normalised, so any x > 0 gives the same draws.
@@ -335,6 +336,14 @@ def mopso_mutation(
     return X
 
 
+def _velocities(pop: Population, n_var: int) -> np.ndarray:
+    """The velocities of the particles of ``pop``, shape (n, n_var); 0 for a particle that
+    has none (a new Individual a callback put in ``pop``: it starts at rest, as the initial
+    particles do)."""
+    V = [ind.get("V") for ind in pop]
+    return np.array([np.zeros(n_var) if v is None else v for v in V], dtype=float)
+
+
 # ---------------------------------------------------------------------------------------------
 # The algorithm
 # ---------------------------------------------------------------------------------------------
@@ -383,7 +392,8 @@ class MOPSO(Algorithm):
     their members (copies) and take solutions only from ``tell``: a solution a callback
     sets on a particle of ``algorithm.pop`` moves that particle (its next flight starts
     there), but neither changes nor enters the repository or pbest: only the positions
-    ``tell`` receives are candidates. No
+    ``tell`` receives are candidates; a new Individual put in a particle's place starts
+    at rest (velocity 0), and adding or removing particles is refused. No
     evaluation happens outside pymoo's infill/advance cycle, and the termination is never
     set here except as a default when ``n_iter`` is given without one.
 
@@ -540,6 +550,7 @@ class MOPSO(Algorithm):
         pop = self.initialization.do(
             self.problem, self.pop_size, algorithm=self, random_state=self.random_state
         )
+        check_finite_start(pop.get("X"), self.problem, "MOPSO")
         n_short = self.pop_size - len(pop)
         if n_short > 0:
             # a sampling array or Population with fewer rows than pop_size: the swarm is
@@ -551,8 +562,8 @@ class MOPSO(Algorithm):
         return pop
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
-        if infills is None:
-            raise ValueError("MOPSO.tell needs the evaluated infills: tell(infills=pop)")
+        check_infills("MOPSO", infills, self.problem.n_obj)
+        assert infills is not None  # checked
         # every initial point may enter the repository; a larger sampling than pop_size
         # (an array or Population given as ``sampling``) flies its first pop_size rows
         self._update_repository(infills)
@@ -564,8 +575,14 @@ class MOPSO(Algorithm):
 
     def _infill(self) -> Population:
         rng = self.random_state
-        X, V = self.pop.get("X"), np.array(self.pop.get("V"), dtype=float)
         assert self.pbest is not None  # set by _initialize_advance
+        if len(self.pop) != len(self.pbest):
+            raise ValueError(
+                f"MOPSO: algorithm.pop holds {len(self.pop)} particles, the swarm "
+                f"{len(self.pbest)} (one personal best each): a callback, or a caller between "
+                "tell and ask, may replace particles of pop but not add or remove any"
+            )
+        X, V = self.pop.get("X"), _velocities(self.pop, self.problem.n_var)
         P = self.pbest.get("X")
         if len(self.repository) > 0:
             L = self.repository.get("X")[select_leaders(self.repository_labels, len(X), rng)]
@@ -585,8 +602,8 @@ class MOPSO(Algorithm):
         return off
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
-        if infills is None:
-            raise ValueError("MOPSO follows ask-and-tell: advance needs the evaluated infills")
+        check_infills("MOPSO", infills, self.problem.n_obj)
+        assert infills is not None  # checked
         if len(infills) != len(self.pop):
             raise ValueError(
                 f"MOPSO.tell: infills must be the {len(self.pop)} particles ask() gave, each "

@@ -60,7 +60,7 @@ from uavobs.algorithms._termination import (
     describe_termination,
     iterations_from_termination,
 )
-from uavobs.algorithms._variables import check_vector_problem, sampling_setting
+from uavobs.algorithms._variables import check_infills, check_vector_problem, sampling_setting
 
 __all__ = [
     "NCMOWOA",
@@ -165,18 +165,28 @@ def woa_draws(
 
 
 def check_finite_start(X: Any, problem: Problem, owner: str) -> None:
-    """ValueError if the initial positions ``X`` are not all finite (before any evaluation).
+    """ValueError if the initial positions ``X`` are not rows of ``n_var`` finite numbers
+    (before any evaluation).
 
     pymoo's ``FloatRandomSampling`` draws ``xl + (xu - xl) * U``, NaN where a bound is
-    infinite; the search would then evaluate NaN positions and report a NaN optimum.
+    infinite; the search would then evaluate NaN positions and report a NaN optimum. A
+    sampling array of another width would reach the problem as pymoo's bare assertion (or,
+    in MOPSO, numpy's "inhomogeneous shape" error).
     """
     X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or X.shape[1] != problem.n_var:
+        raise ValueError(
+            f"sampling: {owner} needs initial solutions of n_var = {problem.n_var} values "
+            f"each (an array of shape (n, {problem.n_var})), got shape {X.shape}"
+        )
     if not np.all(np.isfinite(X)):
         xl, xu = problem.bounds()
+        i = int(np.flatnonzero(~np.all(np.isfinite(X), axis=1))[0])
         raise ValueError(
-            f"{owner}: the initial sampling gave non-finite positions (bounds xl={xl}, "
-            f"xu={xu}): pymoo's FloatRandomSampling draws xl + (xu - xl) * U, NaN for an "
-            "infinite bound; give finite bounds (or None, for U(0, 1) starts) or a sampling"
+            f"{owner}: the initial sampling gave non-finite positions (row {i} of {len(X)}; "
+            f"bounds xl={xl}, xu={xu}): pymoo's FloatRandomSampling draws xl + (xu - xl) * U, "
+            "NaN for an infinite bound; give finite bounds (or None, for U(0, 1) starts) or "
+            "a sampling of finite positions"
         )
 
 
@@ -722,6 +732,7 @@ class NCMOWOA(Algorithm):
         return pop
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        check_infills("NCMOWOA", infills, self.problem.n_obj)
         self.pop = infills
 
     #: True while pymoo's own loop (`next`) runs ask -> evaluate -> tell (a class default,
@@ -771,8 +782,8 @@ class NCMOWOA(Algorithm):
         return off
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
-        if infills is None:
-            raise ValueError("NCMOWOA.tell needs the evaluated infills: tell(infills=pop)")
+        check_infills("NCMOWOA", infills, self.problem.n_obj)
+        assert infills is not None  # checked
         X0, F0, cv0, feas0 = self._archive(not self._in_next)[:4]
         X1, F1, cv1, feas1 = population_arrays(infills)
         merged = Population.merge(self.pop, infills)
@@ -796,7 +807,13 @@ class NCMOWOA(Algorithm):
 
     @property
     def leader(self) -> np.ndarray:
-        """The leader X* of the current population (eq. 37), shape (n_var,), in X's units."""
+        """The leader X* of the current population (eq. 37), shape (n_var,), in X's units;
+        ValueError before the initial population has been told."""
+        if self.pop is None or len(self.pop) == 0:
+            raise ValueError(
+                "leader: NCMOWOA has no population yet; the leader exists once the initial "
+                "population has been evaluated and told (after the first generation)"
+            )
         return self._archive()[5].copy()
 
     # ------------------------------------------------------------------------------------
