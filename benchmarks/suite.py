@@ -343,6 +343,12 @@ def run_suite(
     """
     from tqdm import tqdm
 
+    # a name given twice ran its runs twice and `summarize` pooled them as one cell of twice
+    # the runs: twice the sample in the rank test, signs 2 seeds cannot give
+    for what, values in (("problems", problems), ("algorithms", algorithms), ("seeds", seeds)):
+        twice = sorted({str(v) for v in values if list(values).count(v) > 1})
+        if twice:
+            raise ValueError(f"{what}: each at most once, got {', '.join(twice)} more than once")
     tasks = [(p, a, int(s)) for p in problems for a in algorithms for s in seeds]
     # a bar on a terminal only (stderr), so the recorded output stays the report alone
     bar = tqdm(total=len(tasks), desc="suite", unit="run", disable=not sys.stderr.isatty())
@@ -841,7 +847,23 @@ def _names(values: Sequence[str] | None, valid: Sequence[str], what: str) -> lis
     bad = [v for v in out if v.split(":")[0] not in valid]
     if bad:
         _fail(f"unknown {what}: {', '.join(bad)} (choose from {', '.join(valid)})")
+    twice = list(dict.fromkeys(v for v in out if out.count(v) > 1))
+    if twice:
+        _fail(f"{what} given more than once: {', '.join(twice)} (each at most once)")
     return out
+
+
+def _check_out(out: Path, stem: str) -> None:
+    """Fail before the runs (the full suite takes half an hour) unless ``out`` is, or can be
+    made, a writable folder and its two targets are no folders."""
+    if out.exists() and not out.is_dir():
+        _fail(f"--out: must be a folder, got the file {out}")
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        _fail(f"--out: {out} is not writable ({existing} is not a writable folder)")
+    for suffix in (".csv", ".md"):
+        if (out / f"{stem}{suffix}").is_dir():
+            _fail(f"--out: {out / (stem + suffix)} is a folder, not a file")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -879,6 +901,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error("--seeds, --jobs, --n-eval must be >= 1 and --pop-size >= 4")
     seeds = list(range(1, n_seeds + 1))
     stem = args.name or ("suite_quick" if args.quick else "suite")
+    _check_out(args.out, stem)
 
     t0 = time.perf_counter()
     df = run_suite(problems, algorithms, seeds, args.n_eval, args.pop_size, args.jobs)

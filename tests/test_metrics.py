@@ -328,3 +328,44 @@ def test_points_that_are_not_real_numbers_are_refused(bad):
         gd_paper(bad, REF)
     with pytest.raises(ValueError, match=r"ref must be"):
         igd_paper(APX, bad)
+
+
+# ---------------------------------------------------------------------------------------------
+# A review of the indicator arguments (a researcher's own fronts)
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("flag", ["no", "false", 0, 1, None])
+def test_pymoo_indicators_normalize_is_true_or_false_only(flag):
+    # "no" and "false" were read by their truth value: normalised, the opposite of asked
+    with pytest.raises(TypeError, match=r"normalize: must be True or False"):
+        pymoo_indicators(APX, REF, [1.1, 1.1], normalize=flag)
+
+
+@pytest.mark.parametrize("bad", [["1.1", "1.1"], [1.1 + 1j, 1.1], [True, True], [object(), 1.0]])
+def test_hv_ref_point_and_scale_must_be_real_numbers(bad):
+    # strings were parsed as numbers (HV 0.08 for ["1.1", "1.1"]), a complex number was a
+    # bare numpy TypeError naming no argument; as for F and ref (_as_points)
+    with pytest.raises(TypeError, match=r"hv_ref_point: must be a finite vector of length 2"):
+        pymoo_indicators(APX, REF, bad)
+    with pytest.raises(TypeError, match=r"scale: must be a positive finite vector of length 2"):
+        gd_paper(APX, REF, bad)
+    with pytest.raises(ValueError, match=r"scale: must be a positive finite vector"):
+        igd_paper(APX, REF, [1.0, -2.0])
+
+
+@pytest.mark.parametrize(
+    ("info", "error"),
+    [
+        ([4.0, 0.5], TypeError),  # not the info dict (an AttributeError)
+        ({"feasible_range": [-1.0, 2.0]}, ValueError),  # a negative range was taken as 1
+        ({"feasible_range": ["4", "0.5"]}, TypeError),  # strings were parsed as numbers
+        ({"feasible_range": [[4.0, 0.5], [1.0, 1.0]]}, TypeError),  # a 2-D list was flattened
+    ],
+)
+def test_reference_scale_refuses_what_no_grid_reference_front_info_holds(info, error):
+    from uavobs.metrics import reference_scale
+
+    with pytest.raises(error, match=r"info"):
+        reference_scale(info)
+    assert reference_scale({"feasible_range": None}) is None

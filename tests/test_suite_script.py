@@ -452,3 +452,39 @@ def test_run_recorded_leaves_abbreviations_and_refuses_a_folder_first(
     with pytest.raises(ValueError, match="--out"):
         common.run_recorded(main)
     assert len(seen) == 1
+
+
+def test_duplicate_names_would_pool_runs_and_fake_significance(suite):
+    # run_suite with a seed (or problem, or algorithm) twice: 4 runs of 2 seeds in one cell,
+    # where the rank test then gave signs that 2 seeds cannot give (min p 0.33)
+    with pytest.raises(ValueError, match=r"seeds: each at most once, got 1 more than once"):
+        suite.run_suite(["zdt1"], ["nsga2"], [1, 1, 2], n_eval=200, jobs=1)
+    with pytest.raises(ValueError, match=r"algorithms: each at most once"):
+        suite.run_suite(["zdt1"], ["nsga2", "nsga2"], [1], n_eval=200, jobs=1)
+
+
+def test_duplicate_names_and_an_unusable_out_are_refused_before_the_runs(
+    suite, capsys, tmp_path, monkeypatch
+):
+    # a file as --out, or a folder where suite.md goes, was a traceback after the whole run;
+    # a name twice ran twice (below)
+    ran = []
+    monkeypatch.setattr(suite, "run_suite", lambda *a, **k: ran.append(a))
+    afile = tmp_path / "afile"
+    afile.write_text("keep")
+    (tmp_path / "x.md").mkdir()
+    for argv, message in (
+        # a name given twice ran twice and was pooled into one cell of twice the runs
+        (["--algorithms", "nsga2", "nsga2"], "algorithm given more than once: nsga2"),
+        (["--algorithms", "nsga2,NSGA2"], "algorithm given more than once: nsga2"),
+        (["--problems", "zdt1", "ZDT1"], "problem given more than once: zdt1"),
+        (["--out", str(afile)], "--out: must be a folder"),
+        (["--out", str(afile / "sub")], "is not writable"),
+        (["--out", str(tmp_path), "--name", "x"], "x.md is a folder"),
+    ):
+        with pytest.raises(SystemExit) as exc:
+            suite.main(["--problems", "zdt1", "--seeds", "1", "--out", str(tmp_path), *argv])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, err
+    assert ran == [] and afile.read_text() == "keep"

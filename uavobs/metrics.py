@@ -15,6 +15,7 @@ size, so ``pymoo_indicators`` records it (``n_ref``) with every number.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -27,7 +28,7 @@ from pymoo.indicators.igd_plus import IGDPlus
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from scipy.spatial.distance import cdist
 
-from uavobs._checks import check_int
+from uavobs._checks import check_array, check_bool, check_int
 from uavobs._itae import itae  # noqa: F401  (public here; lives below simulation)
 from uavobs.algorithms._survival import NonDominatedFronts
 from uavobs.algorithms.ncmowoa import constraint_violation
@@ -51,14 +52,14 @@ def _reference_bounds(
     """Ideal point and range of a reference front; a zero range becomes ``scale`` (or 1)."""
     ideal = ref.min(axis=0)
     span = ref.max(axis=0) - ideal
+    what = f"a positive finite vector of length {len(span)}"
     if scale is None:
         fallback = np.ones_like(span)
     else:
-        fallback = np.asarray(scale, dtype=float)
-        if fallback.shape != span.shape or not np.all(np.isfinite(fallback) & (fallback > 0)):
-            raise ValueError(
-                f"scale must be a positive finite vector of length {len(span)}, got {scale!r}"
-            )
+        # numbers only: strings were parsed as numbers, complex numbers a bare numpy TypeError
+        fallback = check_array("scale", scale, span.shape, what)
+        if not np.all(fallback > 0):
+            raise ValueError(f"scale: must be {what}, got {scale!r}")
     return ideal, np.where(span > 0.0, span, fallback)
 
 
@@ -145,15 +146,19 @@ def pymoo_indicators(
     approximation point that dominates a reference point is 0 away from it).
     Keys: ``gd_paper``, ``igd_paper``, ``gd_pymoo``, ``igd_pymoo``, ``igdp_pymoo``, ``hv``,
     ``n_points``, ``n_ref``. Duplicate rows are not removed; they change the paper's
-    sqrt-sum forms (see ``gd_paper``), so pass distinct points.
+    sqrt-sum forms (see ``gd_paper``), so pass distinct points. ``normalize`` is True or
+    False (anything else a TypeError); ``hv_ref_point`` and ``scale`` are real numbers (a
+    string, bool or complex entry a TypeError, a wrong length or non-finite value a
+    ValueError).
     """
     ref = _as_points(ref, "ref")
     F = _as_points(F, "F", ref.shape[1])
-    point = np.asarray(hv_ref_point, dtype=float)
-    if point.shape != (ref.shape[1],) or not np.all(np.isfinite(point)):
-        raise ValueError(
-            f"hv_ref_point must be a finite vector of length {ref.shape[1]}, got {point.shape}"
-        )
+    # numbers only (strings were parsed as numbers); normalize True or False only ("no" or
+    # "false" was read by its truth value and normalised)
+    point = check_array(
+        "hv_ref_point", hv_ref_point, (ref.shape[1],), f"a finite vector of length {ref.shape[1]}"
+    )
+    normalize = check_bool("normalize", normalize)
     if normalize:
         Fi, Ri = _normalized_pair(F, ref, scale)
     else:
@@ -299,7 +304,7 @@ def grid_reference_front(
     return Xc[keep], Fc[keep], info
 
 
-def reference_scale(info: dict[str, Any]) -> np.ndarray | None:
+def reference_scale(info: Mapping[str, Any]) -> np.ndarray | None:
     """The ``scale`` for scoring against a ``grid_reference_front`` front, from its ``info``.
 
     Each objective's range over the feasible grid (``info["feasible_range"]``), where it is
@@ -307,9 +312,21 @@ def reference_scale(info: dict[str, Any]) -> np.ndarray | None:
     grid (or has no finite range), so that such an objective does not take the other's
     scale away. None when ``info`` has no ranges. Pass it to ``gd_paper``, ``igd_paper`` and
     ``pymoo_indicators``: it only matters when the reference front has no range in some
-    objective (a one-point front).
+    objective (a one-point front). An ``info`` that is no mapping, or ranges that are no
+    1-D list of numbers, are a TypeError; a negative range a ValueError.
     """
-    r = np.asarray(info.get("feasible_range", []), dtype=float).reshape(-1)
+    if not isinstance(info, Mapping):
+        raise TypeError(f"info: must be grid_reference_front's info dict, got {info!r}")
+    given = info.get("feasible_range", [])
+    raw = np.asarray([] if given is None else given)
+    what = "a list of the objectives' ranges (numbers >= 0, NaN or inf)"
+    # numbers only (strings were parsed as numbers, a 2-D list flattened); a negative range
+    # is no range an evaluation gives (max - min), so a record that says one is refused
+    if raw.size and (raw.dtype.kind not in "iuf" or raw.ndim != 1):
+        raise TypeError(f"info['feasible_range']: must be {what}, got {given!r}")
+    r = raw.astype(float)
     if r.size == 0:
         return None
+    if np.any(r < 0):
+        raise ValueError(f"info['feasible_range']: must be {what}, got {given!r}")
     return np.where(np.isfinite(r) & (r > 0), r, 1.0)
