@@ -21,7 +21,8 @@ a 2001 x 2001 decision grid: no grid point may dominate a front point by more th
 when every distance variable is at its optimum), feasible where both constraints hold; they
 depend on (a, s) only. For a fixed a a smaller s dominates, so the front is, for each a, the
 smallest feasible s >= 1 (here for 20001 values of a: a scan of s in [1, 1.3] at steps of
-2.5e-5, then 60 bisections of the first feasible step), reduced to its non-dominated points.
+2.5e-5, then 60 bisections of the first feasible step, and more values of a where the front
+falls steeply: `mw3_front`), reduced to its non-dominated points.
 pymoo's front instead scales an infeasible point of the line f1 + f2 = 1 outwards by factors
 of 1.001 until it is feasible, which leaves it up to 0.009 away from the true front, and some
 of its points are dominated by true ones. Checked against 2e6 random feasible (a, s): none
@@ -178,12 +179,12 @@ def mw3_violations(a: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return s - 1.05 - 0.45 * np.sin(theta) ** 6, 0.85 - s + 0.3 * np.sin(theta) ** 2
 
 
-def mw3_front(n_a: int = 20001) -> np.ndarray:
-    """(f1, f2) of the smallest feasible s >= 1 for each of n_a values of a, non-dominated."""
-    A = np.linspace(0.0, 1.0, n_a)
+def mw3_min_s(A: np.ndarray) -> np.ndarray:
+    """The smallest feasible s = f1 + f2 >= 1 of MW3 at each f1 = a of A: a scan of s in
+    [1, 1.3] at steps of 2.5e-5, then 60 bisections of the first feasible step."""
     S = np.linspace(1.0, 1.3, 12001)
-    first = np.empty(n_a)
-    for i in range(0, n_a, 500):
+    first = np.empty(len(A))
+    for i in range(0, len(A), 500):
         g0, g1 = mw3_violations(A[i : i + 500, None], S[None, :])
         ok = (g0 <= 0) & (g1 <= 0)
         if not ok.any(axis=1).all():
@@ -197,7 +198,39 @@ def mw3_front(n_a: int = 20001) -> np.ndarray:
         ok = (g0 <= 0) & (g1 <= 0)
         hi = np.where(refine & ok, mid, hi)
         lo = np.where(refine & ~ok, mid, lo)
-    return reference_front(np.column_stack([A, hi - A]))
+    return hi
+
+
+def mw3_front(n_a: int = 20001, rounds: int = 12) -> np.ndarray:
+    """(f1, f2) of the smallest feasible s >= 1 for n_a values of a and, where the front
+    falls steeply, more, non-dominated.
+
+    Near a = 0.3822 and 0.8536 the front has a vertical tangent: f2 falls by 0.03 over
+    2e-4 in f1, four steps of the even grid. Such steps (longer than twice the even grid's
+    median step, in objectives normalised by the front's ideal and nadir) are split into
+    as many even pieces as they are median steps long, and again, for up to ``rounds``
+    rounds (each round's new a values on the same rule), so that the steep parts are
+    sampled as densely by arc length as the rest and thinning does not take them for jumps.
+    """
+    A = np.linspace(0.0, 1.0, n_a)
+    s = mw3_min_s(A)
+    median = float(np.median(np.hypot(np.diff(A), np.diff(s - A))))
+    for _ in range(rounds):
+        step = np.hypot(np.diff(A), np.diff(s - A))
+        long = np.flatnonzero(step > 2.0 * median)
+        if len(long) == 0:
+            break
+        new = np.concatenate(
+            [
+                np.linspace(A[i], A[i + 1], int(min(np.ceil(step[i] / median), 1000)) + 1)[1:-1]
+                for i in long
+            ]
+        )
+        A = np.concatenate([A, new])
+        s = np.concatenate([s, mw3_min_s(new)])
+        order = np.argsort(A, kind="stable")
+        A, s = A[order], s[order]
+    return reference_front(np.column_stack([A, s - A]))
 
 
 def check_srn(front: np.ndarray) -> str:

@@ -341,6 +341,20 @@ def test_mw3_reference_is_the_true_front(suite):
     assert any(np.any(np.all(front <= r - 1e-9, axis=1)) for r in pymoo)
 
 
+def test_mw3_reference_samples_its_steep_drops_as_the_rest(suite):
+    """MW3's front has a vertical tangent near f1 = 0.3822 and 0.8536 (f2 falls by 0.03 over
+    2e-4 in f1). The shipped front once took the drops for jumps: 4 gaps of 0.008-0.029
+    where the median gap is 0.0015. Every gap is now within 1.5 median gaps, and the drops
+    hold points strictly inside them (a point of the shipped front lies in f2 (0.62, 0.64)
+    at f1 in (0.3821, 0.38215))."""
+    front, _ = suite.reference_front_for("mw3")
+    front = front[np.argsort(front[:, 0])]
+    gaps = np.hypot(*np.diff(front, axis=0).T)  # f1, f2 both span [0, 1]: normalised
+    assert gaps.max() <= 1.5 * np.median(gaps)
+    drop = (front[:, 0] > 0.3821) & (front[:, 0] < 0.38215) & (front[:, 1] > 0.62)
+    assert np.any(drop & (front[:, 1] < 0.64))
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
