@@ -668,3 +668,72 @@ def test_itae_bars_take_one_key_given_as_a_string():
     fig = plot_itae_bars({"a": {"itae_localization": [1.0, 3.0]}}, keys="itae_localization")
     assert [ax.get_title() for ax in fig.axes] == ["itae_localization / 1e3"]
     plt.close(fig)
+
+
+def test_acceptance_section_names_the_seeds_it_has():
+    # found by review: the quick report (seeds 0-2) headed its table "seeds 0-4"
+    from uavobs.planners import GridPlanner
+    from uavobs.reproduce import acceptance_section
+    from uavobs.simulation import simulate
+
+    sc = Scenario.paper()
+    runs = [
+        simulate(sc, GridPlanner(objective="separation", n=5), seed=s, steps=1) for s in range(3)
+    ]
+    assert acceptance_section({"moo1_ncmowoa": runs})[0].startswith("### Final errors, seeds 0-2 (")
+    assert acceptance_section({"moo1_ncmowoa": runs[:1]})[0].startswith(
+        "### Final errors, seed 0 ("
+    )
+    assert acceptance_section({"moo1_ncmowoa": [runs[0], runs[2]]})[0].startswith(
+        "### Final errors, seeds 0, 2 ("
+    )
+
+
+def test_report_says_which_steps_moo1_local_optima_used_and_a_half_median(monkeypatch, tmp_path):
+    # found by review: MOO1's local-optima test took the first fifth of the step problems
+    # (steps 0..57 of the paper run) while the text said "On 100 step problems ... steps
+    # 0..299"; and the reference size median 372.5 of the quick report was printed "372"
+    import uavobs.gradient_checks as gc
+    import uavobs.reproduce as rp
+
+    sc = Scenario.paper().replace(duration=4.0)  # 8 steps: 8 local-optima states, MOO1 on 5
+
+    def fake_front_quality(run, steps, algorithms, alg_seeds, grid_n, **kw):
+        return [
+            {
+                "step": k,
+                "algorithm": a,
+                "seed": 1000 + s,
+                "time_s": 0.01,
+                "n_ref": 372 if i < len(steps) // 2 else 373,
+                **dict.fromkeys(("gd_paper", "igd_paper", "gd_pymoo", "igd_pymoo"), 0.01),
+                "hv": 1.0,
+            }
+            for i, k in enumerate(steps)
+            for a in algorithms
+            for s in range(alg_seeds)
+        ]
+
+    given = {}
+
+    def fake_local_optima_rate(states, objective, **kw):
+        given[objective] = len(states)
+        return {"worse": 0, "rate": 0.0, "gaps": [0.0] * len(states)}
+
+    monkeypatch.setattr(rp, "front_quality", fake_front_quality)
+    monkeypatch.setattr(gc, "local_optima_rate", fake_local_optima_rate)
+    res = reproduce(str(tmp_path), seeds=1, quick=True, jobs=1, scenario=sc)
+    report = res["report"]
+    assert given == {"separation": 8, "mmd": 5, "fisher": 8}
+    assert "reference size median 372.5 points" in report
+    assert "steps 0..7; MOO1, whose solves are slow, on the first 5 of them only, steps 0..4)" in (
+        report
+    )
+    moo1 = [c for c in res["claims"] if c.startswith("- Local optima (MOO1)")][0]
+    assert "on 0 of 5 step problems (steps 0..4), rate" in moo1
+    moo2 = [c for c in res["claims"] if c.startswith("- Local optima (MOO2)")][0]
+    assert "on 0 of 8 step problems, rate" in moo2
+    # found by review: the report of another scenario named a CLI command that runs the
+    # paper's only (the paper's own reports keep their one-line command)
+    assert "Command: `uavobs reproduce --seeds 1 --quick` settings, run by the library " in report
+    assert "scenario other than the paper's (which this command cannot give)  \n" in report

@@ -384,15 +384,24 @@ def gradient_section(
     n_states = 30 if quick else 100
     ks = sorted({int(round(x)) for x in np.linspace(0, ref.n_steps - 1, n_states)})
     n_states = len(ks)
+    # MOO1, whose solves are slow, on the first fifth of them only (at least 5): its step
+    # problems are the early ones, which the text says, not the whole flight's
+    n_mmd = min(n_states, max(5, n_states // 5))
     states = [ref.state(k) for k in ks]
     prev = np.array([ref.controls[k - 1] if k > 0 else (scenario.xl + scenario.xu) / 2 for k in ks])
-    say(f"local optima: {n_states} step problems per model")
+    say(f"local optima: {n_states} step problems per model (MOO1: the first {n_mmd})")
+    mmd_text = (
+        ""
+        if n_mmd == n_states
+        else f"; MOO1, whose solves are slow, on the first {n_mmd} "
+        f"of them only, steps {ks[0]}..{ks[n_mmd - 1]}"
+    )
     lines += [
         "### Local optima of a single-start gradient solve",
         "",
         f"On {n_states} step problems of the reference run (MOO1, NCMOWOA, seed 0; steps "
-        f"{ks[0]}..{ks[-1]}), one IPOPT solve of the weighted objective started from the "
-        "previous executed control, against the best of a 201 x 201 grid and a "
+        f"{ks[0]}..{ks[-1]}{mmd_text}), one IPOPT solve of the weighted objective started "
+        "from the previous executed control, against the best of a 201 x 201 grid and a "
         "multi-start solve; 'worse' = failed, infeasible, or relative gap > 1e-3.",
         "",
         "| model | worse local optimum | rate | 95 % interval (Clopper-Pearson) | largest gap |",
@@ -401,7 +410,7 @@ def gradient_section(
     if model_progress is not None:
         model_progress(0, 3)
     for i, (obj, name) in enumerate((("separation", "MOO2"), ("mmd", "MOO1"), ("fisher", "MOO3"))):
-        sts = states if obj != "mmd" else states[: max(5, n_states // 5)]
+        sts = states if obj != "mmd" else states[:n_mmd]
         pv = prev[: len(sts)]
         res = local_optima_rate(
             sts, objective=obj, n_grid=201, start="previous", previous_controls=pv
@@ -421,7 +430,9 @@ def gradient_section(
             verdict = "not resolved (the 95 % interval of the rate contains 5 %)"
         claims.append(
             f"- Local optima ({name}): a single-start gradient solve was worse than "
-            f"the global optimum on {res['worse']} of {len(sts)} step problems, rate "
+            f"the global optimum on {res['worse']} of {len(sts)} step problems"
+            + (f" (steps {ks[0]}..{ks[len(sts) - 1]})" if len(sts) < n_states else "")
+            + ", rate "
             f"95 % interval [{lo:.2g}, {hi:.2g}] -> **{verdict}** (claim: gradient "
             "methods fall into local optima, read as a rate above 5 %)."
         )
@@ -466,15 +477,24 @@ def gradient_section(
 def acceptance_section(by: dict) -> list[str]:
     """Final errors of the first five seeds per NCMOWOA model (the closed loop's acceptance:
     MOO1 localization < 1 m and bias < 0.2 deg by median; MOO2, MOO3 complete)."""
+    picked = {pn: [r for r in by.get(pn, []) if r.seed < 5] for pn in by}
+    # the seeds the table has (a --quick report has 0-2 only, not the 0-4 it once said)
+    seeds = sorted({r.seed for runs in picked.values() for r in runs})
+    if not seeds:
+        seed_text = "seeds 0-4"
+    elif seeds == list(range(seeds[0], seeds[-1] + 1)) and len(seeds) > 1:
+        seed_text = f"seeds {seeds[0]}-{seeds[-1]}"
+    else:
+        seed_text = ("seed " if len(seeds) == 1 else "seeds ") + ", ".join(map(str, seeds))
     lines = [
-        "### Final errors, seeds 0-4 (acceptance: MOO1 median < 1 m and < 0.2 deg)",
+        f"### Final errors, {seed_text} (acceptance: MOO1 median < 1 m and < 0.2 deg)",
         "",
         "| planner | runs | median final localization error [m] | median final bias "
         "error [deg] | steps completed |",
         "|---|---|---|---|---|",
     ]
     for pn in ("moo1_ncmowoa", "moo2_ncmowoa", "moo3_ncmowoa"):
-        runs = [r for r in by.get(pn, []) if r.seed < 5]
+        runs = picked.get(pn, [])
         if not runs:
             continue
         s = [r.summary() for r in runs]
@@ -534,8 +554,8 @@ def reproduce(
 
     ``quick``: at most 3 seeds, GD/IGD on 4 step problems with a 201 x 201 reference grid
     and 2 algorithm seeds (instead of 10 problems, 401 x 401, 5 seeds), and the local-optima
-    test on 30 step problems (instead of 100; MOO1, whose solves are slow, on a fifth of
-    them, at least 5); a run with fewer steps than problems scores each step once. ``scenario``:
+    test on 30 step problems (instead of 100; MOO1, whose solves are slow, on the first fifth
+    of them, at least 5); a run with fewer steps than problems scores each step once. ``scenario``:
     the paper's by default; the
     report's text follows the one given (its state count and starting estimate).
     """
@@ -577,7 +597,15 @@ def reproduce(
     lines = [
         "# uavobs reproduction of Wang et al. (2025), Tables 3 and 5",
         "",
-        f"Command: `uavobs reproduce --seeds {seeds}{' --quick' if quick else ''}`  ",
+        f"Command: `uavobs reproduce --seeds {seeds}{' --quick' if quick else ''}`"
+        # the CLI runs the paper's scenario only: another one's report was not made by it
+        + (
+            ""
+            if scenario == Scenario.paper()
+            else " settings, run by the library function `uavobs.reproduce.reproduce` with a "
+            "scenario other than the paper's (which this command cannot give)"
+        )
+        + "  ",
         f"Machine: {platform.platform()}, Python {platform.python_version()}, "
         f"{os.cpu_count()} cores  ",
         f"Seeds: {seed_list} (each seed: its own process, measurement and sample noise, "
@@ -685,7 +713,8 @@ def reproduce(
         f"run (MOO1, NCMOWOA, seed 0), {alg_seeds} algorithm seeds each, against the "
         f"exhaustive-grid reference front ({grid_n} x {grid_n} + 11 x 11 refinement "
         f"around each front point; reference size median "
-        f"{int(np.median([r['n_ref'] for r in fq]))} points). pymoo's mean-distance "
+        # not int(): a median of an even count can be a half (372.5 is not 372)
+        f"{np.median([r['n_ref'] for r in fq]):g} points). pymoo's mean-distance "
         "GD and IGD and the hypervolume (larger is better) are given as well.",
         "",
         "| metric | " + " | ".join(f"{a} (paper / ours)" for a in PAPER_ALGOS) + " |",
