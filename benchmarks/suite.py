@@ -48,7 +48,7 @@ from pymoo.problems import get_problem
 from scipy.stats import mannwhitneyu, rankdata
 
 from uavobs._io import atomic_write_files, atomic_write_text
-from uavobs.algorithms.registry import ALGORITHMS, get_algorithm
+from uavobs.algorithms.registry import ALGORITHMS, get_algorithm, plugin_source
 from uavobs.metrics import pymoo_indicators, reference_front
 from uavobs.reproduce import holm
 
@@ -58,6 +58,7 @@ __all__ = [
     "BASELINE",
     "HV_REF_POINT",
     "ProblemSpec",
+    "builtin_algorithms",
     "make_problem",
     "reference_front_for",
     "final_points",
@@ -840,6 +841,12 @@ def _fail(message: str) -> None:
     raise SystemExit(2)
 
 
+def builtin_algorithms() -> list[str]:
+    """The registry's built-in names, in its order: the suite's default. `ALGORITHMS` also
+    holds the names of installed plugins, which run only when named (``--algorithms``)."""
+    return [a for a in ALGORITHMS if plugin_source(a) is None]
+
+
 def _names(values: Sequence[str] | None, valid: Sequence[str], what: str) -> list[str] | None:
     if values is None:
         return None
@@ -888,7 +895,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     problems = _names(args.problems, list(PROBLEMS), "problem") or (
         list(QUICK_PROBLEMS) if args.quick else list(PROBLEMS)
     )
-    algorithms = _names(args.algorithms, list(ALGORITHMS), "algorithm") or list(ALGORITHMS)
+    algorithms = _names(args.algorithms, list(ALGORITHMS), "algorithm") or builtin_algorithms()
     for spec in algorithms:
         try:
             check_algorithm(spec)

@@ -71,3 +71,19 @@ def test_package_ships_its_py_typed_marker():
     assert (ROOT / "uavobs" / "py.typed").is_file()
     tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
     assert "py.typed" in tool["setuptools"]["package-data"]["uavobs"]
+
+
+def test_the_lazy_names_are_listed_and_import_uavobs_stays_light():
+    # found by a fresh-install review: `simulate` and `Run`, imported on first use, were
+    # missing from dir(uavobs), so tab completion and help() did not offer uavobs.simulate
+    import subprocess
+
+    probe = (
+        "import sys, uavobs; names = dir(uavobs); "
+        "heavy = sorted({m.split('.')[0] for m in sys.modules} & "
+        "{'pymoo', 'casadi', 'matplotlib', 'scipy', 'dask', 'distributed', 'pandas', 'joblib'}); "
+        "print('simulate' in names, 'Run' in names, 'Scenario' in names, heavy)"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split(maxsplit=3) == ["True", "True", "True", "[]\n"]

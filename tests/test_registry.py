@@ -5,11 +5,17 @@ import pytest
 from pymoo.optimize import minimize
 
 from uavobs.algorithms import ALGORITHMS, PAPER_ALGORITHMS, default_termination, get_algorithm
+from uavobs.algorithms.registry import plugin_source
 from uavobs.problems import StepProblem
+
+# the built-in names: ALGORITHMS also holds the plugins installed where the tests run (the
+# README's own example, say), which these tests neither know nor should fail on; the tests'
+# own plugin is named selftest_algo, not the README's myalgo, so that the two do not collide
+BUILT_IN = tuple(a for a in ALGORITHMS if plugin_source(a) is None)
 
 
 def test_registry_names():
-    assert set(ALGORITHMS) == {"ncmowoa", "mopso", "nsga2", "moedo", "nsga3", "mopso_cd"}
+    assert set(BUILT_IN) == {"ncmowoa", "mopso", "nsga2", "moedo", "nsga3", "mopso_cd"}
     assert PAPER_ALGORITHMS == ("ncmowoa", "mopso", "nsga2", "moedo", "nsga3")
     assert default_termination() == ("n_gen", 31)
 
@@ -33,7 +39,7 @@ def test_bad_names():
         get_algorithm("nsga2", pop_size=1)
 
 
-@pytest.mark.parametrize("name", sorted(ALGORITHMS))
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
 def test_a_termination_override_is_kept(name):
     # pymoo's NSGA2 constructor (so NSGA3 and MOPSO_CD too) replaces a termination given to
     # it by its default; the registry keeps the user's (it once ran nsga2 for 1000
@@ -49,7 +55,7 @@ def test_a_termination_override_is_kept(name):
     np.testing.assert_array_equal(res.F, same.F)
 
 
-@pytest.mark.parametrize("name", sorted(ALGORITHMS))
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
 def test_the_default_termination_is_the_papers_30_iterations(name):
     # the issue's "30 generations by default": minimize without a termination runs Tp = 30
     from pymoo.problems import get_problem
@@ -90,7 +96,7 @@ def test_nsga3_with_fewer_directions_than_objectives_is_a_clear_error():
     assert res.F.shape[1] == 5
 
 
-@pytest.mark.parametrize("name", sorted(ALGORITHMS))
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
 @pytest.mark.parametrize("objective", ["mmd", "separation"])
 def test_every_algorithm_solves_a_step_problem(scenario, name, objective):
     pr = StepProblem(
@@ -114,7 +120,7 @@ def test_every_algorithm_solves_a_step_problem(scenario, name, objective):
     np.testing.assert_allclose(F, pr.evaluate(X, return_values_of=["F"]), rtol=1e-12)
 
 
-@pytest.mark.parametrize("name", sorted(ALGORITHMS))
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
 def test_every_algorithm_through_the_planner_gives_a_feasible_control(scenario, name):
     from conftest import step_state
 
@@ -324,14 +330,14 @@ def plugins(tmp_path, monkeypatch):
 def test_an_installed_plugin_is_a_registry_name_with_its_own_options(plugins):
     from uavobs.algorithms.registry import plugin_source
 
-    assert plugins({"myalgo": "uavobs_testplugin:build"}) == ["myalgo"]
-    assert list(ALGORITHMS)[-1] == "myalgo"
-    algo = get_algorithm("MyAlgo", pop_size=12, tag="t1", eliminate_duplicates=False)
+    assert plugins({"selftest_algo": "uavobs_testplugin:build"}) == ["selftest_algo"]
+    assert list(ALGORITHMS)[-1] == "selftest_algo"
+    algo = get_algorithm("SelfTest_Algo", pop_size=12, tag="t1", eliminate_duplicates=False)
     assert type(algo).__name__ == "NSGA2" and algo.pop_size == 12
     assert algo.plugin_tag == "t1" and algo.termination == default_termination()
-    with pytest.raises(ValueError, match="myalgo: unknown option.*tagg"):
-        get_algorithm("myalgo", tagg="t1")
-    assert plugin_source("myalgo") == {
+    with pytest.raises(ValueError, match="selftest_algo: unknown option.*tagg"):
+        get_algorithm("selftest_algo", tagg="t1")
+    assert plugin_source("selftest_algo") == {
         "entry_point": "uavobs_testplugin:build",
         "distribution": "uavobs-testplugin",
         "version": "1.2",
@@ -343,9 +349,9 @@ def test_a_plugin_runs_the_closed_loop_and_is_recorded(plugins, scenario):
     from uavobs.planners import ParetoPlanner
     from uavobs.simulation import simulate
 
-    plugins({"myalgo": "uavobs_testplugin:build"})
-    run = simulate(scenario, ParetoPlanner("myalgo", pop_size=8, n_iter=2), seed=0, steps=2)
-    assert run.planner["algorithm"] == "myalgo"
+    plugins({"selftest_algo": "uavobs_testplugin:build"})
+    run = simulate(scenario, ParetoPlanner("selftest_algo", pop_size=8, n_iter=2), seed=0, steps=2)
+    assert run.planner["algorithm"] == "selftest_algo"
     assert run.planner["algorithm_plugin"]["distribution"] == "uavobs-testplugin"
     assert "algorithm_plugin" not in ParetoPlanner("nsga2").describe()
 
@@ -390,7 +396,7 @@ def test_a_plugin_that_does_not_load_or_build_says_which(plugins):
 
 
 def _simulate_with_plugin(tmp_path, site):
-    """``uavobs simulate --algorithm myalgo`` (2 steps) in a fresh process with ``site`` on
+    """``uavobs simulate --algorithm selftest_algo`` (2 steps) in a fresh process with ``site`` on
     its path; the run's .json record and the environment it ran in."""
     import json
     import os
@@ -401,24 +407,24 @@ def _simulate_with_plugin(tmp_path, site):
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join([str(site), root, env.get("PYTHONPATH", "")])
     out = tmp_path / "cli"
-    cmd = [sys.executable, "-m", "uavobs", "simulate", "--algorithm", "myalgo"]
+    cmd = [sys.executable, "-m", "uavobs", "simulate", "--algorithm", "selftest_algo"]
     cmd += ["--steps", "2", "--out", str(out), "--quiet"]
     done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    return json.loads((out / "run_moo1_myalgo_seed0.json").read_text(encoding="utf-8")), env
+    return json.loads((out / "run_moo1_selftest_algo_seed0.json").read_text(encoding="utf-8")), env
 
 
 def test_a_plugin_reaches_the_cli_and_a_sweeps_workers(tmp_path, scenario):
     # a fresh process finds it by itself: the command line and loky's workers
     import subprocess
 
-    site = _plugin_dist(tmp_path / "site", {"myalgo": "uavobs_testplugin:build"})
+    site = _plugin_dist(tmp_path / "site", {"selftest_algo": "uavobs_testplugin:build"})
     record, env = _simulate_with_plugin(tmp_path, site)
     assert record["planner"]["algorithm_plugin"]["version"] == "1.2"
     sweep = f"""
 from uavobs import Scenario
 from uavobs.experiments import cells_for, load_results, run_sweep
-spec = {{"kind": "pareto", "algorithm": "myalgo", "pop_size": 8, "n_iter": 2,
+spec = {{"kind": "pareto", "algorithm": "selftest_algo", "pop_size": 8, "n_iter": 2,
          "algorithm_kwargs": {{"tag": "swept"}}}}
 cells = cells_for({{"s": Scenario.paper()}}, {{"p": spec}}, seeds=[0, 1], steps=2)
 run_sweep(cells, {str(tmp_path / "sweep")!r}, jobs=2)
@@ -491,7 +497,9 @@ def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
     (project / "pyproject.toml").write_text(
         '[build-system]\nrequires = ["setuptools>=61"]\nbuild-backend = "setuptools.build_meta"\n\n'
         '[project]\nname = "uavobs-readme-plugin"\nversion = "0.3"\n\n'
-        f'{declared}\n[tool.setuptools]\npackages = ["mypackage"]\n',
+        # under the tests' own name: the README's myalgo may be installed where they run
+        f"{declared.replace('myalgo = ', 'selftest_algo = ', 1)}\n"
+        '[tool.setuptools]\npackages = ["mypackage"]\n',
         encoding="utf-8",
     )
     (project / "mypackage" / "__init__.py").write_text("", encoding="utf-8")
@@ -509,15 +517,14 @@ def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
     (info,) = site.glob("uavobs_readme_plugin-0.3.dist-info")
     assert "[uavobs.algorithms]" in (info / "entry_points.txt").read_text(encoding="utf-8")
     record, env = _simulate_with_plugin(tmp_path, site)
-    assert record["planner"]["algorithm"] == "myalgo"
+    assert record["planner"]["algorithm"] == "selftest_algo"
     assert record["planner"]["algorithm_plugin"] == {
         "entry_point": "mypackage.module:build",
         "distribution": "uavobs-readme-plugin",
         "version": "0.3",
     }
-    probe = (
-        "from uavobs.algorithms import get_algorithm as g; a = g('myalgo', pop_size=8, tag='t');"
-    )
+    probe = "from uavobs.algorithms import get_algorithm as g;"
+    probe += " a = g('selftest_algo', pop_size=8, tag='t');"
     probe += " print(type(a).__name__, a.pop_size, a.plugin_tag)"
     done = subprocess.run(
         [sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=300
@@ -528,16 +535,18 @@ def test_a_plugin_pip_installs_from_the_readmes_declaration(tmp_path):
 
 def test_a_name_two_plugins_declare_is_taken_by_neither(plugins, tmp_path, monkeypatch):
     # review of 9a54a10: the plugin whose entry point sorted first took the name, so that
-    # installing a second distribution changed what "myalgo" ran (with a warning only)
-    first = {"myalgo": "uavobs_testplugin:build", "mine": "uavobs_testplugin:build"}
+    # installing a second distribution changed what "selftest_algo" ran (with a warning only)
+    first = {"selftest_algo": "uavobs_testplugin:build", "mine": "uavobs_testplugin:build"}
     monkeypatch.syspath_prepend(str(_plugin_dist(tmp_path / "site1", first)))
     with pytest.warns(RuntimeWarning) as record:
-        added = plugins({"myalgo": "uavobs_otherplugin:build"}, "uavobs_otherplugin", "site2")
-    assert added == ["mine"] and "myalgo" not in ALGORITHMS
+        added = plugins(
+            {"selftest_algo": "uavobs_otherplugin:build"}, "uavobs_otherplugin", "site2"
+        )
+    assert added == ["mine"] and "selftest_algo" not in ALGORITHMS
     said = sorted(str(w.message) for w in record)
-    assert len(said) == 2 and all("'myalgo'" in m and "also declared" in m for m in said)
+    assert len(said) == 2 and all("'selftest_algo'" in m and "also declared" in m for m in said)
     with pytest.raises(ValueError, match="algorithm: must be one of"):
-        get_algorithm("myalgo")
+        get_algorithm("selftest_algo")
 
 
 def test_a_plugin_builder_may_need_an_option_of_its_own(plugins):
@@ -584,15 +593,17 @@ def test_a_cell_naming_a_plugin_is_fingerprinted_with_the_plugin(plugins, tmp_pa
     from uavobs.algorithms import registry
     from uavobs.experiments import _fingerprint, _json_text, cells_for, run_sweep
 
-    plugins({"myalgo": "uavobs_testplugin:build"})
+    plugins({"selftest_algo": "uavobs_testplugin:build"})
     paper = {"paper": Scenario.paper()}
-    spec = {"kind": "pareto", "algorithm": "myalgo", "pop_size": 8, "n_iter": 1}
+    spec = {"kind": "pareto", "algorithm": "selftest_algo", "pop_size": 8, "n_iter": 1}
     (cell,) = cells_for(paper, {"p": spec}, [0], steps=1)
     out = tmp_path / "out"
     run_sweep([cell], out)
-    upgraded = _plugin_dist(tmp_path / "new", {"myalgo": "uavobs_testplugin:build"}, version="1.3")
+    upgraded = _plugin_dist(
+        tmp_path / "new", {"selftest_algo": "uavobs_testplugin:build"}, version="1.3"
+    )
     (ep,) = PathDistribution(upgraded / "uavobs_testplugin-1.3.dist-info").entry_points
-    registry._PLUGINS["myalgo"] = ep  # the plugins fixture restores the registry
+    registry._PLUGINS["selftest_algo"] = ep  # the plugins fixture restores the registry
     (again,) = cells_for(paper, {"p": spec}, [0], steps=1)
     assert again.fingerprint != cell.fingerprint
     assert again.fingerprint == type(again)(*(getattr(again, f) for f in _FIELDS)).fingerprint
@@ -653,12 +664,14 @@ def test_a_plugin_named_by_a_pareto_kind_of_any_form_is_in_the_fingerprint(plugi
     from uavobs.experiments import _planner_doc
     from uavobs.planners import ParetoPlanner
 
-    plugins({"myalgo": "uavobs_testplugin:build"})
+    plugins({"selftest_algo": "uavobs_testplugin:build"})
     for kind in ("pareto", ParetoPlanner, "uavobs.planners:ParetoPlanner"):
-        doc = _planner_doc((("kind", kind), ("algorithm", "myalgo")))
+        doc = _planner_doc((("kind", kind), ("algorithm", "selftest_algo")))
         assert doc["algorithm_plugin"]["entry_point"] == "uavobs_testplugin:build", kind
     for kind in ("grid", "uavobs.planners:GridPlanner", "no_such_module:X"):
-        assert "algorithm_plugin" not in _planner_doc((("kind", kind), ("algorithm", "myalgo")))
+        assert "algorithm_plugin" not in _planner_doc(
+            (("kind", kind), ("algorithm", "selftest_algo"))
+        )
     builtin = (("kind", "uavobs.planners:ParetoPlanner"), ("algorithm", "nsga2"))
     assert _planner_doc(builtin) == dict(builtin)
 

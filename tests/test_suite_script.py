@@ -502,3 +502,39 @@ def test_duplicate_names_and_an_unusable_out_are_refused_before_the_runs(
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err, err
     assert ran == [] and afile.read_text() == "keep"
+
+
+def test_the_default_algorithms_are_the_built_in_ones_not_an_installed_plugin(
+    suite, monkeypatch, tmp_path
+):
+    # found by a fresh-install review: with the README's `myalgo` plugin installed, the
+    # suite's default ran it too (not "the six registry algorithms"), and the suite notebook
+    # failed (KeyError: 'myalgo') on its six plot markers
+    import json
+
+    from uavobs.algorithms import registry
+
+    monkeypatch.setitem(registry.ALGORITHMS, "myalgo", registry.ALGORITHMS["nsga2"])
+    ep = SimpleNamespace(name="myalgo", value="mypackage.module:build", dist=None)
+    monkeypatch.setitem(registry._PLUGINS, "myalgo", ep)
+    builtin = ["ncmowoa", "mopso", "nsga2", "moedo", "nsga3", "mopso_cd"]
+    assert suite.builtin_algorithms() == builtin
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def run_suite(problems, algorithms, *args):
+        seen.append(list(algorithms))
+        raise Stop
+
+    monkeypatch.setattr(suite, "run_suite", run_suite)
+    with pytest.raises(Stop):
+        suite.main(["--quick", "--out", str(tmp_path)])
+    with pytest.raises(Stop):
+        suite.main(["--quick", "--algorithms", "myalgo", "--out", str(tmp_path)])
+    assert seen == [builtin, ["myalgo"]]  # a plugin runs when named
+    root = os.path.join(os.path.dirname(__file__), "..", "notebooks", "suite.ipynb")
+    with open(root, encoding="utf-8") as f:
+        cells = "".join("".join(c["source"]) for c in json.load(f)["cells"])
+    assert "list(suite.ALGORITHMS)" not in cells and "suite.builtin_algorithms()" in cells

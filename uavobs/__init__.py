@@ -19,3 +19,7 @@ if not TYPE_CHECKING:  # hidden from type checkers, so that a misspelt name is a
 
             return getattr(simulation, name)
         raise AttributeError(f"module 'uavobs' has no attribute {name!r}")
+
+    def __dir__() -> list[str]:
+        # the lazy names too, so that tab completion and help() offer uavobs.simulate
+        return sorted({*globals(), *__all__})
