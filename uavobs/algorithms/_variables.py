@@ -75,13 +75,14 @@ def check_infills(owner: str, infills: Any, n_obj: int) -> None:
         raise ValueError(
             f"infills: {owner}.tell needs the evaluated solutions ask() gave, got none"
         )
-    try:  # the usual case in one array (a per-solution loop cost ~2 us a solution)
-        F = np.asarray(infills.get("F"), dtype=float)
+    try:  # the usual case in one array (Individual.F read directly: Population.get reads
+        # each property twice, which cost NCMOWOA ~3 % of its framework time)
+        F = np.array([ind.F for ind in infills], dtype=float)
     except (AttributeError, TypeError, ValueError):  # ragged (some have no F), or no Population
         F = None
     if F is not None and F.shape == (len(infills), n_obj):
         return
-    missing = [i for i, ind in enumerate(infills) if np.size(ind.F) != n_obj]
+    missing = [i for i, ind in enumerate(infills) if ind.F is None or np.size(ind.F) != n_obj]
     if missing:
         raise ValueError(
             f"infills: {owner}.tell needs every solution evaluated (F of n_obj = {n_obj} "
