@@ -270,3 +270,82 @@ def test_ukf_with_a_negative_centre_weight_refuses_a_negative_bearing_variance()
     y, S = g.update(0.3, np.zeros(2))
     assert S > R_PAPER
     assert np.linalg.eigvalsh(g.P - P).max() <= 1e-12 * np.abs(P).max()
+
+
+def test_ukf_factors_a_near_singular_covariance_the_filter_accepted():
+    # found by review: P (cond ~1.6e16) passes the constructor's check (and would pass the
+    # last update's), but (n + kappa) P = 3 P rounds to a matrix whose Cholesky factor
+    # fails: the update raised "P is not positive definite", which the docstring says only
+    # an assigned P can give. sqrt(3) chol(P) is the same factor.
+    from uavobs.estimation import is_spd
+
+    P = np.array(
+        [
+            [66.357118873979, 42.880576716183, -19.797362363942],
+            [42.880576716183, 27.973667010788, -11.88294719285],
+            [-19.797362363942, -11.88294719285, 9.047022671388],
+        ]
+    )
+    assert is_spd(P)
+    f = BiasUKF(np.array([280.0, 280.0, 0.1]), P, R_PAPER)
+    y, S = f.update(0.9, np.zeros(2))
+    assert np.isfinite(y) and S > R_PAPER and is_spd(f.P)
+
+
+@pytest.mark.parametrize(
+    "kappa, exc",
+    [("a", TypeError), (None, TypeError), (True, TypeError), (np.ones(2), TypeError)],
+)
+def test_ukf_kappa_must_be_a_number(kappa, exc):
+    # found by review: a string or None gave numpy's isfinite error, an array its "truth
+    # value" error, naming no field; True was taken as kappa = 1
+    with pytest.raises(exc, match=r"BiasUKF: kappa must be > -3 \(n \+ kappa > 0\)"):
+        BiasUKF(np.zeros(3), np.eye(3), R_PAPER, kappa=kappa)
+    assert BiasUKF(np.zeros(3), np.eye(3), R_PAPER, kappa=np.array(1.0)).kappa == 1.0
+
+
+@pytest.mark.parametrize("cls", [BiasEKF, BiasUKF])
+def test_update_refuses_a_bearing_or_a_position_that_is_not_numbers(cls):
+    # found by review: z = "0.1", b"1" and True were fused as bearings of 0.1, 1 and 1 rad;
+    # None or a complex z, or a position of strings, gave float()'s errors naming nothing
+    f = cls(np.array([280.0, 280.0, 0.0]), np.diag([225.0, 225.0, 0.01]), R_PAPER)
+    x0, P0 = f.x.copy(), f.P.copy()
+    for z in ("0.1", b"1", True, np.True_, None, 1j):
+        with pytest.raises(TypeError, match=r"update: z must be a finite bearing \[rad\]"):
+            f.update(z, np.zeros(2))
+    for position in ("ab", ["a", "b"], [1 + 1j, 2.0], [True, False], None):
+        with pytest.raises(TypeError, match=r"update: position must be a finite \(x, y\) pair"):
+            f.update(0.1, position)
+    with pytest.raises(ValueError, match=r"update: position must be a finite \(x, y\) pair"):
+        f.update(0.1, [[0.0], [1.0, 2.0]])  # ragged
+    np.testing.assert_array_equal(f.x, x0)
+    np.testing.assert_array_equal(f.P, P0)
+    # numbers of every kind still go through, as before
+    for z, position in ((np.float32(0.1), [0, 0]), (np.array(0.1), (0.0, 0)), (0, np.zeros(2))):
+        cls(x0, P0, R_PAPER).update(z, position)
+
+
+def test_chi2_band_and_nis_refuse_bad_arguments():
+    # found by review: prob="a" or None gave a bare TypeError from <, an array numpy's truth
+    # value error; nis with S <= 0 returned a negative or NaN NIS
+    for prob in ("a", None, np.array([0.5, 0.9]), True):
+        with pytest.raises(TypeError, match=r"prob: must be a number in \(0, 1\)"):
+            chi2_band(3, 10, prob)
+    assert chi2_band(3, 10, np.array(0.9)) == chi2_band(3, 10, 0.9)
+    for S in (0.0, -1.0, np.nan, np.array([1.0, 0.0])):
+        with pytest.raises(ValueError, match="S: must be a positive innovation variance"):
+            nis(0.1, S)
+
+
+def test_chi2_band_by_hand():
+    from scipy.stats import chi2
+
+    # found by review: numpy integers multiplied in their own width, np.int32(3) *
+    # np.int32(2**30) overflowed to a negative dof and the band came out (nan, nan)
+    lo, hi = chi2_band(np.int32(3), np.int32(2**30))
+    assert (lo, hi) == chi2_band(3, 2**30) and lo < 3 < hi
+
+    for dof, n, prob in ((1, 1, 0.95), (3, 50, 0.95), (2, 7, 0.5), (3, 1000, 0.99)):
+        lo, hi = chi2_band(dof, n, prob)
+        assert lo == pytest.approx(chi2.ppf((1 - prob) / 2, dof * n) / n, rel=1e-12)
+        assert hi == pytest.approx(chi2.isf((1 - prob) / 2, dof * n) / n, rel=1e-12)

@@ -169,3 +169,17 @@ def test_the_range_along_a_line_at_the_target_stays_at_its_prior_and_a_circle_sh
     loc = pcrlb_localization(circle, SC)
     assert loc[-1] < 0.2 and np.all(np.diff(loc) <= 1e-12)
     assert pcrlb_bias(circle, SC)[-1] < pcrlb_bias(line, SC)[-1]
+
+
+def test_rmse_ratio_and_pcrlb_name_inputs_that_are_not_runs_or_numbers():
+    # found by review: rmse_ratio([positions]) or of ints raised AttributeError ('positions');
+    # positions of strings, complex numbers or ragged rows gave numpy's errors naming nothing
+    for runs in ([np.zeros((3, 2))], [1, 2], "ab"):
+        with pytest.raises(TypeError, match="runs: expected Run objects"):
+            rmse_ratio(runs)
+    for positions in ("ab", [[0, 0], [1j, 1]], [[0.0, 0.0], [1.0]], [[True, False], [True, True]]):
+        with pytest.raises(ValueError, match=r"positions: expected a Run or \(K \+ 1, 2\)"):
+            pcrlb(positions, SC)
+    np.testing.assert_array_equal(
+        pcrlb([[20, 20], [21, 22]], SC), pcrlb(np.array([[20.0, 20], [21, 22]]), SC)
+    )

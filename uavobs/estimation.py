@@ -6,12 +6,14 @@ unscented variant (`BiasUKF`) with the same interface.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavobs._checks import check_real
 from uavobs.sensing import wrap
 
 __all__ = [
@@ -81,14 +83,23 @@ def _nees_by_cholesky(e: np.ndarray, P: np.ndarray) -> np.ndarray | float:
 
 def nis(innovation: ArrayLike, S: ArrayLike) -> np.ndarray | float:
     """Normalised innovation squared y² / S for the scalar bearing innovation (a float,
-    numpy's float64, for scalar arguments)."""
-    return np.asarray(innovation, dtype=float) ** 2 / np.asarray(S, dtype=float)
+    numpy's float64, for scalar arguments); S > 0, else a ValueError."""
+    S = np.asarray(S, dtype=float)
+    if not np.all(S > 0):  # S <= 0 gave a negative NIS or NaN, silently
+        raise ValueError(f"S: must be a positive innovation variance [rad²], got {S}")
+    return np.asarray(innovation, dtype=float) ** 2 / S
 
 
 def chi2_band(dof: int, n_runs: int = 1, prob: float = 0.95) -> tuple[float, float]:
     """Two-sided ``prob`` band of the mean of ``n_runs`` chi²(dof) variables."""
     from scipy.stats import chi2
 
+    # a real number (a string or None gave a bare TypeError from <, an array numpy's
+    # "truth value of an array" error)
+    if isinstance(prob, bool | np.bool_) or not isinstance(
+        prob[()] if isinstance(prob, np.ndarray) and prob.ndim == 0 else prob, numbers.Real
+    ):
+        raise TypeError(f"prob: must be a number in (0, 1), got {prob!r}")
     if isinstance(dof, bool) or not isinstance(dof, int | np.integer) or dof < 1:
         raise ValueError(f"dof: must be an integer >= 1, got {dof!r}")
     if isinstance(n_runs, bool) or not isinstance(n_runs, int | np.integer) or n_runs < 1:
@@ -96,6 +107,8 @@ def chi2_band(dof: int, n_runs: int = 1, prob: float = 0.95) -> tuple[float, flo
     if not 0.0 < prob < 1.0:
         raise ValueError(f"prob: must be in (0, 1), got {prob!r}")
 
+    # Python ints: numpy's int32/int64 product overflowed to a negative dof (a NaN band)
+    dof, n_runs = int(dof), int(n_runs)
     lo = chi2.ppf((1 - prob) / 2, dof * n_runs) / n_runs
     hi = chi2.ppf(1 - (1 - prob) / 2, dof * n_runs) / n_runs
     return float(lo), float(hi)
@@ -145,10 +158,24 @@ def _check_measurement(name: str, z: float, position: ArrayLike) -> tuple[float,
     """Return (z, position) as a float and a (2,) array, or raise naming the bad field."""
     if np.ndim(z) != 0:
         raise ValueError(f"{name}.update: z must be one bearing [rad], got shape {np.shape(z)}")
+    if isinstance(z, np.ndarray) and z.dtype.kind in "iuf":
+        z = z[()]  # a 0-d array of a number: that number
+    # a real number: a string ("0.1", b"1") or a bool was taken by float(), None and complex
+    # numbers raised float()'s own TypeError naming nothing
+    if isinstance(z, bool | np.bool_) or not isinstance(z, numbers.Real):
+        raise TypeError(f"{name}.update: z must be a finite bearing [rad] (a number), got {z!r}")
     z = float(z)
     if not np.isfinite(z):
         raise ValueError(f"{name}.update: z must be a finite bearing [rad], got {z}")
-    p = np.asarray(position, dtype=float)
+    try:
+        p = np.asarray(position)
+    except (TypeError, ValueError):  # ragged
+        p = np.full(1, np.nan)
+    if p.dtype.kind not in "iuf":  # strings, bools, complex numbers, None, objects
+        raise TypeError(
+            f"{name}.update: position must be a finite (x, y) pair [m] of numbers, got {position!r}"
+        )
+    p = p.astype(float, copy=False)
     if p.shape != (2,) or not np.all(np.isfinite(p)):
         raise ValueError(
             f"{name}.update: position must be a finite (x, y) pair [m], got {np.array2string(p)}"
@@ -268,8 +295,13 @@ class BiasUKF(BiasEKF):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not (np.isfinite(self.kappa) and self.kappa > -3.0):
-            raise ValueError(f"BiasUKF: kappa must be > -3 (n + kappa > 0), got {self.kappa}")
+        # a real number (a string, None or an array gave numpy's errors, True passed as 1)
+        try:
+            self.kappa = check_real("kappa", self.kappa, -3.0, low_open=True)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(
+                f"BiasUKF: kappa must be > -3 (n + kappa > 0), got {self.kappa!r}"
+            ) from None
 
     def update(self, z: float, position: ArrayLike) -> tuple[float, float]:
         """Fuse a bearing ``z`` [rad] taken at ``position`` [m]; returns (innovation, Pzz)."""
@@ -279,7 +311,13 @@ class BiasUKF(BiasEKF):
         try:
             L = np.linalg.cholesky((n + self.kappa) * P)
         except np.linalg.LinAlgError:
-            raise ValueError("BiasUKF: the covariance P is not positive definite") from None
+            # (n + kappa) P rounds differently from P: with P near singular in double
+            # precision (cond ~1e17) its factor can fail where P's own, the constructor's and
+            # the last update's check, succeeds; sqrt(n + kappa) L_P is the same factor
+            try:
+                L = np.sqrt(n + self.kappa) * np.linalg.cholesky(P)
+            except np.linalg.LinAlgError:
+                raise ValueError("BiasUKF: the covariance P is not positive definite") from None
         chi = np.concatenate([x[None, :], x + L.T, x - L.T])  # (2n + 1, n)
         w = np.full(2 * n + 1, 0.5 / (n + self.kappa))
         w[0] = self.kappa / (n + self.kappa)

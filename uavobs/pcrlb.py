@@ -71,7 +71,17 @@ def _positions_and_scenario(
         positions = np.asarray(run_or_positions.positions, dtype=float)
         scenario = run_or_positions.scenario if scenario is None else scenario
     else:
-        positions = np.asarray(run_or_positions, dtype=float)
+        try:
+            positions = np.asarray(run_or_positions)
+        except (TypeError, ValueError):  # ragged rows
+            positions = np.empty(0, dtype=object)
+        # numbers: strings, None and complex numbers gave numpy's errors naming nothing
+        if positions.dtype.kind not in "iuf":
+            raise ValueError(
+                "positions: expected a Run or (K + 1, 2) UAV positions [m] as numbers, "
+                f"got {_shown(run_or_positions)}"
+            )
+        positions = positions.astype(float, copy=False)
     if scenario is None:
         raise ValueError("scenario: required when positions are given instead of a Run")
     if not isinstance(scenario, Scenario):
@@ -81,6 +91,11 @@ def _positions_and_scenario(
     if not np.all(np.isfinite(positions)):
         raise ValueError("positions: must be finite")
     return positions, scenario
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def information_matrices(
@@ -217,6 +232,13 @@ def rmse_ratio(runs: Sequence, component: str = "localization") -> np.ndarray:
     runs = list(runs)
     if not runs:
         raise ValueError("runs: need at least one Run")
+    for i, r in enumerate(runs):
+        # a Run's positions, errors and scenario (positions alone have no errors)
+        if not all(hasattr(r, a) for a in ("arrays", "scenario", "localization_error")):
+            raise TypeError(
+                f"runs: expected Run objects (uavobs.simulation.simulate's), got "
+                f"{type(r).__name__} at index {i}"
+            )
     n = len(runs[0].positions)
     if any(len(r.positions) != n for r in runs):
         raise ValueError("runs: every run must have the same number of steps")
