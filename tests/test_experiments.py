@@ -270,6 +270,34 @@ def test_cells_for_checks_seeds_steps_and_scenarios(kwargs, message):
         cells_for(**{**args, **kwargs})
 
 
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        (
+            {"algorithm_kwargs": {"n_leader": 2}},
+            r"algorithm_kwargs: ncmowoa: unknown option\(s\) n_leader",
+        ),
+        (
+            {"algorithm_kwargs": {"n_leaders": 0}},
+            r"algorithm_kwargs: n_leaders: must be an integer >= 1",
+        ),
+        ({"algorithm": "mopso", "algorithm_kwargs": {"w0": 0.4}}, r"mopso: unknown option\(s\) w0"),
+        (
+            {"algorithm": "moedo", "algorithm_kwargs": {"variant": "x"}},
+            r"algorithm_kwargs: variant",
+        ),
+    ],
+)
+def test_cells_for_checks_the_algorithm_options_of_a_pareto_spec(spec, message):
+    # "Everything is checked here, so a bad input fails before any run, not in a worker":
+    # a misspelt or bad algorithm option was accepted and failed at the first step of every
+    # cell; ParetoPlanner itself took it
+    with pytest.raises(ValueError, match=message):
+        cells_for({"p": Scenario.paper()}, {"x": {"kind": "pareto", **spec}}, [0])
+    with pytest.raises(ValueError, match=message):
+        make_planner(spec)
+
+
 def test_cells_for_takes_numpy_integers_and_default_steps():
     cells = cells_for({"p": Scenario.paper()}, {"g": _GRID}, np.arange(2), steps=np.int32(5))
     assert [c.key for c in cells] == ["p__g__seed0__steps5", "p__g__seed1__steps5"]

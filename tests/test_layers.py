@@ -151,3 +151,20 @@ def test_nothing_below_the_cli_prints_or_parses_arguments():
                 if getattr(node.value, "id", None) == "sys":
                     found.append(f"{path.name}:{node.lineno} sys.{node.attr}")
     assert found == []
+
+
+def test_the_names_design_gives_as_examples_exist():
+    # its "Names say what a thing is" habit named `separation_angle`, which uavobs never had
+    # (the MOO2 objective is `separation_objective`)
+    import importlib
+    import re
+
+    design = (ROOT.parent / "docs" / "DESIGN.md").read_text(encoding="utf-8")
+    start = design.index("- Names say what a thing is")
+    names = re.findall(r"`(\w+)`", design[start : design.index("\n- ", start + 1)])
+    names = [n for n in names if "_" in n]
+    modules = [_module_name(p) for p in ROOT.rglob("*.py")]
+    defined = set()
+    for m in modules:
+        defined.update(vars(importlib.import_module(f"uavobs.{m}" if m else "uavobs")))
+    assert len(names) >= 4 and not [n for n in names if n not in defined], names

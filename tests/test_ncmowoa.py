@@ -212,6 +212,16 @@ def test_missing_iteration_count_raises():
     assert iterations_from_termination(None, 10) is None
 
 
+def test_iterations_from_a_termination_tuple_as_its_docstring_writes_it():
+    # the docstring's ("n_gen", G) -> G - 1 and ("n_eval", E) -> ceil(E / N) - 1 held only
+    # for pymoo's Termination objects: the tuples themselves gave None
+    assert iterations_from_termination(("n_gen", 31), 50) == 30
+    assert iterations_from_termination(("n_eval", 101), 50) == 2
+    assert iterations_from_termination(("time", "00:00:05"), 50) is None
+    with pytest.raises(ValueError, match="termination: Termination not found"):
+        iterations_from_termination(("n_gens", 31), 50)
+
+
 # ---------------------------------------------------------------------------------------------
 # the leader (eq. 37) and the optimum
 # ---------------------------------------------------------------------------------------------

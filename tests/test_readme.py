@@ -64,3 +64,99 @@ def test_cli_synopsis_lists_every_option(command):
     text = text[: min(ends)] if ends else text
     listed = set(re.findall(r"--[a-z][a-z-]*", text))
     assert listed == _options(sub.choices[command])
+
+
+def _signature_default(obj, name):
+    import inspect
+
+    return inspect.signature(obj).parameters[name].default
+
+
+@pytest.mark.parametrize(
+    ("phrase", "where", "name", "value"),
+    [
+        (
+            "(range ≤ `constant_rtol` = 1e-12",
+            "uavobs.decision:TopsisCritic",
+            "constant_rtol",
+            1e-12,
+        ),
+        (
+            '`simulate(..., filter="ukf")` uses it (default `"ekf"`)',
+            "uavobs:simulate",
+            "filter",
+            "ekf",
+        ),
+        ("(`--worker-timeout`, default 60)", "uavobs.experiments:run_sweep", "worker_timeout", 60),
+        ("(`--worker-timeout`, default 60)", "uavobs.reproduce:reproduce", "worker_timeout", 60),
+        (
+            "(not the paper's NCESS, default False)",
+            "uavobs.algorithms:NCMOWOA",
+            "eliminate_duplicates",
+            False,
+        ),
+        (
+            "(`leader_feasibility_first=True`;",
+            "uavobs.algorithms:NCMOWOA",
+            "leader_feasibility_first",
+            True,
+        ),
+        ("Table 2/4 settings: population 50", "uavobs.algorithms:get_algorithm", "pop_size", 50),
+        ('`MOEDO(variant="matlab")` runs', "uavobs.algorithms:MOEDO", "variant", "paper"),
+        ("`grid_reference_front` (401 × 401", "uavobs.metrics:grid_reference_front", "n", 401),
+        (
+            "λ, β, a and B default to Table 1's 8",
+            "uavobs.observability:observability_map",
+            "expansion",
+            8,
+        ),
+        (
+            "λ, β, a and B default to Table 1's 8, 1",
+            "uavobs.observability:observability_map",
+            "beta",
+            1,
+        ),
+        (
+            "a and B default to Table 1's 8, 1, 0.05",
+            "uavobs.observability:observability_map",
+            "error_rate",
+            0.05,
+        ),
+        (
+            "B default to Table 1's 8, 1, 0.05, 1)",
+            "uavobs.observability:observability_map",
+            "kernel_bound",
+            1,
+        ),
+    ],
+)
+def test_the_defaults_the_readme_states_are_the_signatures(phrase, where, name, value):
+    import importlib
+
+    assert phrase in " ".join(README.split()), phrase
+    module, attr = where.split(":")
+    assert _signature_default(getattr(importlib.import_module(module), attr), name) == value
+
+
+def test_the_readme_lists_the_run_arrays_and_the_planner_protocol_fields():
+    import dataclasses
+
+    from uavobs.planners import Plan, StepState
+    from uavobs.simulation import ARRAYS
+
+    def listed(start: str, end: str) -> list[str]:
+        a = README.index(start)
+        return re.findall(r"`(\w+)`", README[a + len(start) : README.index(end, a)])
+
+    assert listed("A `Run`'s arrays are listed", "(K steps)") == list(ARRAYS)
+    state = listed("`state` is a `StepState`:", "step's `StepProblem`")
+    assert state == [f.name for f in dataclasses.fields(StepState)]
+    plan = listed("A `Plan` (or any object with its fields) holds", "The loop does not clip")
+    assert [n for n in plan if n != "itae_observability"] == [
+        f.name for f in dataclasses.fields(Plan)
+    ]
+    from uavobs.algorithms.registry import ALGORITHMS, plugin_source
+
+    start = README.index("`get_algorithm(name)` for `") + len("`get_algorithm(name)` for `")
+    names = README[start : README.index("`", start)].split(", ")
+    assert names == [a for a in ALGORITHMS if plugin_source(a) is None], names

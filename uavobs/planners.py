@@ -339,14 +339,17 @@ class ParetoPlanner:
     ``algorithm`` is a registry name (ncmowoa, mopso, nsga2, moedo, nsga3, mopso_cd) or any
     pymoo ``Algorithm`` instance (e.g. ``SMSEMOA(pop_size=40)``), which is deep-copied for
     each step and keeps its own population size, options and termination if it has one
-    (then ``pop_size``, ``algorithm_kwargs`` and ``n_iter`` must be left out; its callback
-    object is shared by the copies); ``objective`` a StepProblem objective (mmd,
+    (then ``pop_size`` and ``algorithm_kwargs`` must be left out, and ``n_iter`` too when
+    the instance has a termination of its own; its callback object is shared by the
+    copies); ``objective`` a StepProblem objective (mmd,
     separation, fisher) or a model name (moo1, moo2, moo3). Population and iterations come
     from the scenario (N, Tp) unless given, and so does NCMOWOA's spiral constant q
     (``scenario.spiral_q``) unless ``algorithm_kwargs`` sets ``spiral_q`` (`options`).
     ``algorithm_kwargs`` (a dict of the algorithm's options) must leave out what the planner
     sets itself: ``pop_size``, ``termination`` (``n_iter``) and ``seed`` (the step's
-    ``algorithm_seed``); a ValueError names them.
+    ``algorithm_seed``); a ValueError names them. The options are checked here as
+    ``get_algorithm`` checks them (an unknown one or a bad value is a ValueError or
+    TypeError naming ``algorithm_kwargs``), not at the first step.
     ``decision`` defaults to TOPSIS-CRITIC; any pymoo ``DecisionMaking`` (an object whose
     ``do(F)`` returns the index of the pick in the feasible first front F, see `_pick`)
     replaces it. A registry name is read case-insensitively, as by ``get_algorithm``.
@@ -425,6 +428,21 @@ class ParetoPlanner:
         check_int("pop_size", pop_size, 4, allow_none=True)
         if n_iter is not None:
             default_termination(n_iter)  # the registry's check of Tp
+        if self._template is None:
+            # a misspelt option or a bad value is refused here, as by `get_algorithm`, and
+            # so by `cells_for` before any run, not at the first step of every cell
+            from uavobs.algorithms.registry import DEFAULT_POP_SIZE, get_algorithm
+
+            try:
+                get_algorithm(
+                    algorithm,
+                    pop_size=DEFAULT_POP_SIZE if pop_size is None else pop_size,
+                    **(algorithm_kwargs or {}),
+                )
+            except ValueError as exc:
+                raise ValueError(f"algorithm_kwargs: {exc}") from None
+            except TypeError as exc:
+                raise TypeError(f"algorithm_kwargs: {exc}") from None
         objective = resolve_objective(objective)
         if engine not in ENGINES:
             raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")

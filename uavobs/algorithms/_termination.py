@@ -11,6 +11,7 @@ from pymoo.core.termination import TerminateIfAll, TerminateIfAny
 from pymoo.termination.collection import TerminationCollection
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
+from pymoo.util.misc import termination_from_tuple
 
 __all__ = [
     "iterations_from_termination",
@@ -45,8 +46,14 @@ def iterations_from_termination(
     ``next_batch`` evaluations and each later one of ``later_batch``, or, with ``doubling``
     (a population that grows to ``later_batch`` by keeping parents and offspring), twice
     the one before it up to ``later_batch``; just the iterations done when the budget is
-    spent. With even batches of ``pop_size`` it equals the rule above.
+    spent. With even batches of ``pop_size`` it equals the rule above. A tuple is read as
+    pymoo reads one (``termination_from_tuple``), so ``("n_gen", G)`` itself gives G - 1.
     """
+    if isinstance(termination, tuple):  # as minimize and Algorithm.setup read it
+        try:
+            termination = termination_from_tuple(termination)
+        except Exception as exc:  # pymoo's "Termination not found." is a bare Exception
+            raise ValueError(f"termination: {exc} (got {termination!r})") from None
     if isinstance(termination, MaximumGenerationTermination):
         g = termination.n_max_gen
         if g is None or not math.isfinite(g):
