@@ -882,3 +882,125 @@ def test_step_model_solver_needs_a_copy():
     for n in (0, -1):  # an empty NLP, and a CasADi assertion about sparsity dimensions
         with pytest.raises(ValueError, match=rf"n: must be an integer >= 1, got {n}"):
             model.solver(n)
+
+
+# ------------------------------------------------------------------ found by review (round 3)
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"max_iter": True}, r"ipopt_options: max_iter must be an integer >= 1 \(as max_iter\)"),
+        ({"max_iter": 2.5}, r"ipopt_options: max_iter must be an integer >= 1 \(as max_iter\)"),
+        ({"ipopt.max_iter": 0}, r"ipopt_options: ipopt.max_iter must be an integer >= 1"),
+        ({"tol": math.nan}, r"ipopt_options: tol must be a finite number > 0 \(as tol\), got nan"),
+        ({"ipopt.tol": math.inf}, r"ipopt_options: ipopt.tol must be a finite number > 0"),
+    ],
+)
+def test_ipopt_options_max_iter_and_tol_obey_the_planners_rules(options, message):
+    # they replace the planner's max_iter and tol (SQP's too), which refuse these; through
+    # ipopt_options IPOPT took them without a word (True as 1, 2.5 as 2) and every solve of
+    # every step failed ("Maximum_Iterations_Exceeded", "Search_Direction_Becomes_Too_Small")
+    with pytest.raises(ValueError, match=message):
+        GradientPlanner("moo2", ipopt_options=options)
+    gp = GradientPlanner("moo2", ipopt_options={"max_iter": np.int64(50), "ipopt.tol": 1e-7})
+    assert gp._solver_options()[1] == {"max_iter": 50, "tol_pr": 1e-7, "tol_du": 1e-7}
+
+
+@pytest.mark.parametrize(
+    "objective, kwargs, message",
+    [
+        ("separation", {"separation_cap": 1e6}, r"problem: its separation_cap=1e\+06 differs"),
+        ("mmd", {"j_cap": 1.0}, r"problem: its j_cap=1 differs from the model's \(j_cap=1e\+06\)"),
+    ],
+)
+def test_a_problem_with_other_caps_is_refused_by_the_model(short_run, objective, kwargs, message):
+    # the CasADi graph has the model's caps: a StepProblem built with others was solved on
+    # the model's and scored on its own (MOO2 step 1 with separation_cap=1e6: f2 apart by
+    # 1e6x at the f1 minimiser), e.g. by epsilon_front
+    st = states_from_run(short_run, [1])[0]
+    problem = st.problem(objective, **kwargs)
+    with pytest.raises(ValueError, match=message):
+        StepModel(SC, objective).params(problem)
+    if objective == "separation":
+        with pytest.raises(ValueError, match=message):
+            epsilon_front(problem, n_epsilon=3, n_refine=0)
+    StepModel(SC, objective).params(st.problem(objective))  # the defaults agree
+
+
+def test_analysis_helpers_check_their_states_before_any_work(short_run, monkeypatch):
+    # a StepProblem (which epsilon_front takes), a single state or None was an AttributeError
+    # ("'StepProblem' object has no attribute 'problem'") or "'StepState' object is not
+    # iterable", naming no argument; in front_quality a bad later entry came after the
+    # earlier states' fronts and reference grids
+    st = states_from_run(short_run, [5])[0]
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("work was started before the states were checked")
+
+    monkeypatch.setattr(GradientPlanner, "epsilon_points", no_work)
+    monkeypatch.setattr(GradientPlanner, "weighted_solve", no_work)
+    for helper in (front_quality, local_optima_rate):
+        with pytest.raises(TypeError, match=r"states: expected a sequence of StepState .*StepSt"):
+            helper(st, n_grid=11)
+        with pytest.raises(TypeError, match=r"states: expected a sequence of StepState"):
+            helper(None, n_grid=11)
+        with pytest.raises(TypeError, match=r"states\[1\]: expected a StepState, got StepProblem"):
+            helper([st, st.problem("separation")], n_grid=11)
+
+
+@pytest.mark.parametrize("starts", [0, (), np.array([])])
+def test_no_start_at_all_is_refused_whatever_its_form(starts):
+    # starts=0 without a warm start was refused, starts=() taken: each step then started
+    # from the middle of the box, a start nobody asked for
+    with pytest.raises(ValueError, match=r"starts: need at least one start \(starts >= 1, a non"):
+        GradientPlanner("moo2", starts=starts, warm_start=False)
+    assert GradientPlanner("moo2", starts=starts).spread_starts(SC).shape == (0, 2)
+
+
+def test_one_copy_that_cannot_reach_the_feasible_set_does_not_sink_the_others():
+    # all copies go into one IPOPT call; a start from which IPOPT's restoration cannot reach
+    # the barrier's feasible set ended the whole call in "Infeasible_Problem_Detected", the
+    # other copies unconverged, and the step fell back to the 21 x 21 grid (1.6e-4 worse
+    # than a 201 x 201 grid's best here; more starts made it worse, 3 of 60 random MOO2 steps
+    # with starts=4, and the MOO2 epsilon loop of benchmarks/results/gradient.txt had 11)
+    from uavobs.planners import StepState
+
+    st = StepState(
+        SC,
+        1,
+        np.array([-86.5, 264.2]),
+        3.02,
+        np.array([300.0, 300.0, 0.0]),
+        np.diag([100.0, 100.0, 0.01]),
+        np.random.SeedSequence(12),
+        0,
+    )
+    problem = st.problem("separation")
+    planner = GradientPlanner("separation", starts=4, warm_start=False)
+    plan = planner.plan(st)
+    assert plan.info["statuses"] == ["Solve_Succeeded"] and plan.info["fallback"] is None
+    assert _weighted_gap(planner, plan, problem) <= 1e-8
+    assert _numpy_FG(problem, plan.control[None, :])[1][0] >= 0.0
+    # the copy-by-copy calls' cost is the step's too
+    assert plan.info["iterations"][0] > 100 and plan.n_evals > 100
+    # the MOO2 epsilon loop's step 4 (seed 0): three such calls before
+    gp = GradientPlanner("separation", method="epsilon")
+    simulate(SC, gp, seed=0, steps=5)
+    assert gp.stats["failures"] == 0
+
+
+def test_epsilon_front_of_an_infeasible_step_is_empty():
+    # found by review: "feasible, NDS-filtered", but on a step with no feasible control (turn
+    # rates 0.2..0.349 rad/s only, the barrier refusing all of them) it returned the least
+    # violating point as a one-point front, which nothing told apart from a real one
+    from uavobs.planners import StepState
+
+    sc = SC.replace(turn_rate_bounds=(0.2, 0.349))
+    st = StepState(
+        sc, 1, np.array([200.0, 300.0]), 2.36, np.array([300.0, 300.0, 0.0]),
+        np.diag([100.0, 100.0, 0.01]), np.random.SeedSequence(1), 0,
+    )  # fmt: skip
+    problem = st.problem("separation")
+    assert np.all(_numpy_FG(problem, control_grid(sc, 41))[1] < 0.0)  # nothing feasible
+    X, F = epsilon_front(st, n_epsilon=4, n_refine=0)
+    assert X.shape == F.shape == (0, 2)
+    assert not GradientPlanner("moo2", method="epsilon", n_epsilon=4).plan(st).feasible

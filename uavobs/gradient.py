@@ -119,6 +119,32 @@ IPOPT's ``max_iter``, ``tol`` (as ``tol_pr`` and ``tol_du``) and, where it is L-
 ``hessian_approximation``; on MOO3 SQP takes L-BFGS whatever IPOPT's Hessian
 (`GradientPlanner`; the min-f1 payoff calls excepted: the exact Hessian, as IPOPT's)."""
 
+COPY_RETRY_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed")
+"""IPOPT statuses of a multi-copy call that `GradientPlanner` solves again copy by copy: one
+copy stuck in a part of the box from which IPOPT's restoration cannot reach the barrier's
+feasible set ends the whole call, the other copies unconverged."""
+
+
+def _one_copy(args: dict[str, Any], n: int, c: int, n_param: int) -> dict[str, Any]:
+    """The NLP arguments of copy c alone, from those of an n-copy call (`GradientPlanner.solve`:
+    variables and a-weights by copy, constraints barrier rows then f1 <= eps rows)."""
+    out = {
+        "x0": args["x0"][2 * c : 2 * c + 2],
+        "p": np.concatenate(
+            [args["p"][:n_param], args["p"][n_param + 3 * c : n_param + 3 * c + 3]]
+        ),
+        "lbx": args["lbx"][2 * c : 2 * c + 2],
+        "ubx": args["ubx"][2 * c : 2 * c + 2],
+        "lbg": args["lbg"][[c, n + c]],
+        "ubg": args["ubg"][[c, n + c]],
+    }
+    if "lam_x0" in args:
+        out["lam_x0"] = args["lam_x0"][2 * c : 2 * c + 2]
+    if "lam_g0" in args:
+        out["lam_g0"] = args["lam_g0"][[c, n + c]]
+    return out
+
+
 SQP_COMPLEMENTARITY_TOL = 1e-6
 """``solver="sqp"``: a "Solve_Succeeded" counts only where `_complementarity` of its point is at
 most SQP_COMPLEMENTARITY_TOL max(1, |objective|) (the objectives are payoff-scaled, O(1));
@@ -477,6 +503,19 @@ class StepModel:
     def params(self, problem: StepProblem) -> np.ndarray:
         """The parameter vector of one step problem (its data and common random numbers)."""
         sc = self.scenario
+        # the caps are the model's own (built into the graph): a problem built with others
+        # (StepProblem(..., separation_cap=1e6) handed to epsilon_front) was solved on the
+        # model's cap and scored on its own, f2 apart by up to 1e6x
+        if self.objective == "separation" and problem.separation_cap != self.separation_cap:
+            raise ValueError(
+                f"problem: its separation_cap={problem.separation_cap:g} differs from the "
+                f"model's (separation_cap={self.separation_cap:g})"
+            )
+        if self.objective == "mmd" and problem._mmd_kwargs["cap"] != self.j_cap:
+            raise ValueError(
+                f"problem: its j_cap={problem._mmd_kwargs['cap']:g} differs from the model's "
+                f"(j_cap={self.j_cap:g})"
+            )
         alpha = problem.bearing_now
         base = [
             problem.position[0],
@@ -653,7 +692,10 @@ class GradientPlanner:
     step's solution of the same role (its point; its multipliers are passed too, but IPOPT
     reads them only with ``ipopt_options={"warm_start_init_point": "yes"}``, which is not
     the default; ``solver="sqp"``'s SQP always starts from them). All copies go into one
-    IPOPT call (separable objective, block-diagonal KKT system).
+    IPOPT call (separable objective, block-diagonal KKT system); a call that IPOPT ends in
+    `COPY_RETRY_STATUSES` (one copy whose start cannot reach the barrier's feasible set ends
+    the whole call, the others unconverged) is solved again copy by copy, and the copies that
+    succeed alone are its result (one entry of ``statuses``, the calls' costs summed).
 
     ``solver="sqp"``: each NLP call goes first to CasADi's SQP (``sqpmethod`` with its active-set QP
     solver qrqp, `SQP_OPTIONS`, the exact Hessian or, where IPOPT uses it and on MOO3, L-BFGS;
@@ -743,8 +785,14 @@ class GradientPlanner:
                 f"starts: must be an integer in [0, 64] or a sequence of turn "
                 f"rates [rad/s], got {starts!r}"
             )
-        if isinstance(starts, int | np.integer) and starts == 0 and not warm_start:
-            raise ValueError("starts: need at least one start (starts >= 1 or warm_start)")
+        # () with no warm start has no start either (each step then started from the middle
+        # of the box without a word, where starts=0 is refused)
+        n_starts = starts if isinstance(starts, int | np.integer) else len(starts)
+        if n_starts == 0 and not warm_start:
+            raise ValueError(
+                "starts: need at least one start (starts >= 1, a non-empty sequence of turn "
+                f"rates, or warm_start), got {starts!r}"
+            )
         try:
             w = np.asarray(weights, dtype=float)
         except (TypeError, ValueError):
@@ -782,6 +830,24 @@ class GradientPlanner:
                 "ipopt_options: error_on_fail is the planner's own (False): a failed solver "
                 "call is counted (Plan.info['solver_failures']) and recovered from, not raised"
             )
+        for key, value in (ipopt_options or {}).items():
+            # ipopt_options' max_iter and tol replace the planner's (SQP's too), so they obey
+            # the same rules: IPOPT took max_iter=True (1), 2.5 (2) or 0, and tol=nan, without
+            # a word, and every solve of the planner then failed
+            if not isinstance(value, numbers.Real | np.bool_):
+                continue  # a string etc.: IPOPT's own refusal (the probe) says why
+            name = key.removeprefix("ipopt.")
+            if name == "max_iter" and not (is_integer(value) and float(value) >= 1):
+                raise ValueError(
+                    f"ipopt_options: {key} must be an integer >= 1 (as max_iter), got {value!r}"
+                )
+            if name == "tol" and (
+                isinstance(value, bool | np.bool_)
+                or not (math.isfinite(float(value)) and float(value) > 0)
+            ):
+                raise ValueError(
+                    f"ipopt_options: {key} must be a finite number > 0 (as tol), got {value!r}"
+                )
         if ipopt_options:  # max_iter and tol are checked above
             _check_ipopt_options({"max_iter": max_iter, "tol": tol, **ipopt_options})
         self.objective = objective
@@ -954,14 +1020,52 @@ class GradientPlanner:
                 # bounds that are not active; SQP then says "Solve_Succeeded" at a point that
                 # is no KKT point (a slope, not an optimum): IPOPT solves it again
                 first.sqp_status = NOT_COMPLEMENTARY
-            res = self._call(model, model.solver(n, with_f2), args, n)
+            res = self._ipopt(model, args, n, with_f2)
             res.time += first.time
             res.iterations += first.iterations
             res.n_evals += first.n_evals
             res.sqp_retried = True
             res.sqp_status = first.sqp_status
             return res
-        return self._call(model, model.solver(n, with_f2), args, n)
+        return self._ipopt(model, args, n, with_f2)
+
+    def _ipopt(self, model: StepModel, args: dict[str, Any], n: int, with_f2: bool) -> _Solve:
+        """IPOPT on the n copies of ``args``; a call that ends in `COPY_RETRY_STATUSES` is
+        solved again copy by copy, and the copies that succeed alone are its result (their
+        times, iterations and evaluations, and the first call's, summed; none succeeding:
+        the first call's failure, its cost included)."""
+        res = self._call(model, model.solver(n, with_f2), args, n)
+        if n == 1 or res.status not in COPY_RETRY_STATUSES:
+            return res
+        # one copy whose start IPOPT cannot bring to the barrier's feasible set (its
+        # restoration ends in a local infeasibility) ends the whole call there, the others
+        # unconverged: with 4 spread starts 3 of 60 random MOO2 steps fell back to the grid
+        S1 = model.solver(1, with_f2)
+        parts = [self._call(model, S1, _one_copy(args, n, c, model.n_param), 1) for c in range(n)]
+        good = [r for r in parts if r.success]
+        spent = [res, *parts]
+        if not good:
+            ok = res
+        else:
+            ok = _Solve(
+                X=np.concatenate([r.X for r in good]),
+                lam_x=np.concatenate([r.lam_x for r in good]),
+                lam_g=np.concatenate([r.lam_g for r in good]),
+                status=(
+                    "Solve_Succeeded"
+                    if all(r.status == "Solve_Succeeded" for r in good)
+                    else "Solved_To_Acceptable_Level"
+                ),
+                success=True,
+                iterations=0,
+                n_evals=0,
+                time=0.0,
+                objective=float(sum(r.objective for r in good)),
+            )
+        ok.time = float(sum(r.time for r in spent))
+        ok.iterations = int(sum(r.iterations for r in spent))
+        ok.n_evals = int(sum(r.n_evals for r in spent))
+        return ok
 
     @staticmethod
     def _call(
@@ -1351,7 +1455,8 @@ def epsilon_front(
     planner: GradientPlanner | None = None,
     **planner_kwargs: Any,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The epsilon-constraint Pareto front (X, F) of one step problem (feasible, NDS-filtered).
+    """The epsilon-constraint Pareto front (X, F) of one step problem (feasible, NDS-filtered;
+    both of shape (0, 2) where no point the solves and the fallback grid reach is feasible).
 
     ``planner`` (or a new ``GradientPlanner(objective, method="epsilon", **planner_kwargs)``;
     settings with a planner are a ValueError) provides the solver settings, and its warm
@@ -1371,5 +1476,8 @@ def epsilon_front(
         X, _ = planner.epsilon_points(problem, planner._new_log())
     F, G = _evaluate(problem, X)
     Xo, Fo, feasible = feasible_front(X, F, G)
+    if not feasible:
+        # feasible_front's least violating point is no front point: it was returned as one
+        return np.empty((0, 2)), np.empty((0, 2))
     _, keep = np.unique(Fo, axis=0, return_index=True)
     return Xo[keep], Fo[keep]

@@ -47,6 +47,20 @@ def _check_grid_args(n_grid: Any, refine: Any = 0) -> None:
         raise ValueError(str(exc)) from None
 
 
+def _check_states(states: Any) -> list[StepState]:
+    """``states`` as a list of StepStates, else a TypeError naming it (a StepProblem, which
+    `epsilon_front` takes, a single state or None was an AttributeError or "'StepState'
+    object is not iterable", the former after the earlier states' work)."""
+    hint = "a sequence of StepState (e.g. states_from_run(run, steps))"
+    if isinstance(states, StepState | str | bytes) or not hasattr(states, "__iter__"):
+        raise TypeError(f"states: expected {hint}, got {type(states).__name__}")
+    out = list(states)
+    for i, st in enumerate(out):
+        if not isinstance(st, StepState):
+            raise TypeError(f"states[{i}]: expected a StepState, got {type(st).__name__}")
+    return out
+
+
 def front_quality(
     states: Sequence[StepState],
     objective: str | None = None,
@@ -81,6 +95,7 @@ def front_quality(
     planner's warm starts are left as they were. ``algorithms`` are checked before any work.
     """
     _check_grid_args(n_grid, refine)
+    states = _check_states(states)
     objective = _one_objective(
         objective, ("the planner's", None if planner is None else planner.objective)
     )
@@ -223,7 +238,7 @@ def local_optima_rate(
         gap = check_real("gap", gap, 0.0)
     except TypeError as exc:
         raise ValueError(str(exc)) from None
-    states = list(states)
+    states = _check_states(states)
     if previous_controls is not None:
         previous_controls = _check_previous_controls(previous_controls, states)
     objective = _one_objective(
