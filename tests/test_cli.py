@@ -345,3 +345,27 @@ def test_an_out_path_of_non_utf8_bytes_does_not_fail_a_finished_command(tmp_path
     sys.stdout.flush()
     assert "bad\\udcffname" in buf.getvalue().decode("utf-8")
     assert os.path.isfile(os.path.join(out, "observability_map.csv"))
+
+
+def test_a_reader_that_goes_away_does_not_fail_a_finished_command(tmp_path):
+    # review (h_cli2): `uavobs simulate ... | head -1` ended the finished run, its files
+    # written, with "uavobs: error: [Errno 32] Broken pipe" and exit 1 (or, the output
+    # flushed at exit, Python's "Exception ignored ... BrokenPipeError" and exit 120)
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "o"
+    argv = ["simulate", "--algorithm", "grid", "--steps", "2", "--out", str(out), "--quiet"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    p = subprocess.Popen(
+        [sys.executable, "-m", "uavobs", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    p.stdout.close()  # the reader is gone before the first line
+    err = p.stderr.read()
+    assert p.wait() == 0, err
+    assert err == b""
+    assert (out / "run_moo1_grid_seed0_summary.txt").is_file()

@@ -1322,3 +1322,29 @@ def _planner_text(cell):
     from uavobs.experiments import _json_text, _planner_doc
 
     return _json_text(_planner_doc(cell.planner))
+
+
+@pytest.mark.parametrize("spec", ["grid", None, 3])
+def test_a_planner_spec_that_is_no_mapping_is_named_as_such(spec):
+    # review (h_cli2): {"g": "grid"} was "planner 'g': dictionary update sequence element
+    # #0 has length 1; 2 is required", {"g": None} "'NoneType' object is not iterable"
+    with pytest.raises(ValueError, match=r"planner 'g': planner spec: must be a mapping of"):
+        cells_for({"p": Scenario.paper()}, {"g": spec}, [0], steps=1)
+    with pytest.raises(TypeError, match=r"planner spec: must be a mapping of planner options"):
+        make_planner(spec)
+    # a spec's (key, value) pairs are still a spec
+    assert make_planner([("kind", "grid"), ("objective", "mmd")]).describe()["n"] > 0
+
+
+def test_run_sweep_and_load_results_name_what_is_not_a_cell(tmp_path):
+    # review (h_cli2): a lone cell was "'Cell' object is not iterable", a list of keys
+    # "'str' object has no attribute 'key'"
+    cell = cells_for({"p": Scenario.paper()}, {"g": _GRID}, [0], steps=1)[0]
+    with pytest.raises(TypeError, match=r"cells: must be a list of Cells .*got Cell: give"):
+        run_sweep(cell, tmp_path / "a")
+    with pytest.raises(TypeError, match=r"got str 'p__g__seed0__steps1' at index 1"):
+        run_sweep([cell, cell.key], tmp_path / "a")
+    with pytest.raises(TypeError, match=r"cells: must be a list of Cells"):
+        load_results(cell, tmp_path / "a")
+    assert not (tmp_path / "a").exists()  # before any work
+    assert run_sweep(iter([cell]), tmp_path / "b") == [cell_path(tmp_path / "b", cell)]

@@ -624,3 +624,60 @@ def test_a_longdouble_in_the_record_is_a_named_type_error(tmp_path, two_runs):
     run.save(tmp_path / "r")
     meta = Run.load(tmp_path / "r").meta
     assert meta["f"] == float(np.float32(0.1)) and meta["n"] == 3
+
+
+@pytest.mark.parametrize("kind", ["file", "dangling link"])
+def test_reproduce_names_out_for_a_runs_path_that_is_no_folder(tmp_path, capsys, kind):
+    # review (CLI, h_cli2): a file named runs in --out was the library's "out_dir: must be a
+    # directory" (an option the command line has not), and a link to nothing "[Errno 17]
+    # File exists: '.../runs'" with exit 1
+    from uavobs.experiments import run_sweep
+
+    out = tmp_path / "r"
+    out.mkdir()
+    runs = out / "runs"
+    if kind == "file":
+        runs.write_text("x")
+    else:
+        runs.symlink_to(tmp_path / "nowhere")
+    argv = ["reproduce", "--quick", "--seeds", "1", "--quiet", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uavobs: error: --out: cannot create folder ") and "runs" in err
+    assert err.count("\n") == 1
+    # the library names its parameter, and says what is in the way
+    what = "a file" if kind == "file" else "a link to nothing"
+    with pytest.raises(ValueError, match=rf"out_dir: must be a directory, .*runs is {what}"):
+        run_sweep([], str(runs))
+
+
+@pytest.mark.parametrize(
+    "toml,message",
+    [
+        ("bias = [1.0]\n", r"bias: expected a number, got a list \[1\.0\]"),
+        ("heading_start = [45, 1]\n", r"heading_start: expected a number, got a list \[45, 1\]"),
+        ("estimate_start = 10\n", r"estimate_start: expected a list of 3 numbers, got int 10"),
+        ("turn_rate_bounds = 20.5\n", r"turn_rate_bounds: expected a list of 2 numbers, got"),
+    ],
+)
+def test_a_list_for_a_number_or_a_number_for_a_list_is_shown_as_written(tmp_path, toml, message):
+    # review (h_cli2): the value was converted to radians before the shape check, so the
+    # error showed a value never written ("bias: ... got tuple (0.017453292519943295,)",
+    # "estimate_start: ... got float 0.17453292519943295" for estimate_start = 10)
+    p = tmp_path / "s.toml"
+    p.write_text(toml)
+    with pytest.raises(ValueError, match=message) as info:
+        Scenario.from_toml(p)
+    assert "0.01745" not in str(info.value) and "0.1745" not in str(info.value)
+    assert "0.3578" not in str(info.value)  # 20.5 deg/s in rad/s
+
+
+def test_a_scenario_file_with_a_utf8_byte_order_mark_is_read(tmp_path):
+    # review (h_cli2): "UTF-8 with BOM" (Notepad's) was "invalid TOML: Invalid statement
+    # (at line 1, column 1)" on a line reading "dt = 0.25", nothing wrong to be seen
+    p = tmp_path / "s.toml"
+    p.write_bytes(b"\xef\xbb\xbfdt = 0.25\n")
+    assert Scenario.from_toml(p) == Scenario.paper().replace(dt=0.25)
+    p.write_bytes(b"\xef\xbb\xbfdt = 1\n\xff\n")  # still not UTF-8 text after the mark
+    with pytest.raises(ValueError, match=r"s\.toml: not UTF-8 text"):
+        Scenario.from_toml(p)

@@ -737,3 +737,14 @@ def test_report_says_which_steps_moo1_local_optima_used_and_a_half_median(monkey
     # paper's only (the paper's own reports keep their one-line command)
     assert "Command: `uavobs reproduce --seeds 1 --quick` settings, run by the library " in report
     assert "scenario other than the paper's (which this command cannot give)  \n" in report
+
+
+@pytest.mark.parametrize(
+    "seeds,error", [(0, ValueError), (-2, ValueError), (1.5, TypeError), (True, TypeError)]
+)
+def test_reproduce_checks_seeds_before_any_work(tmp_path, seeds, error):
+    # review (h_cli2): seeds=0 failed after the sweep as "x: need at least one value", 1.5
+    # as "'float' object cannot be interpreted as an integer", and True ran a reproduction
+    with pytest.raises(error, match=r"^seeds: must be an integer >= 1, got "):
+        reproduce(str(tmp_path / "r"), seeds=seeds, quick=True, jobs=1)
+    assert not (tmp_path / "r").exists()

@@ -196,12 +196,24 @@ def _say(text: str) -> None:
     """Print a result line to stdout. A path given in bytes that are not UTF-8 (held by Python
     as surrogates) cannot be encoded by a strict UTF-8 stdout (a UTF-8 locale, or
     PYTHONIOENCODING=utf-8): such characters are escaped, rather than the UnicodeEncodeError
-    (a ValueError) ending a finished command with "error" and exit 2."""
+    (a ValueError) ending a finished command with "error" and exit 2. A reader that has
+    gone (``uavobs simulate ... | head -1``) gets no more: its BrokenPipeError (an OSError)
+    ended the finished command, its files written, with "error: [Errno 32] Broken pipe"
+    and exit 1; the rest of the output now goes to os.devnull (flushed here, so that the
+    error is met here and not at the interpreter's exit)."""
     try:
-        print(text)
-    except UnicodeEncodeError:
-        enc = getattr(sys.stdout, "encoding", None) or "utf-8"
-        print(text.encode(enc, "backslashreplace").decode(enc))
+        try:
+            print(text, flush=True)
+        except UnicodeEncodeError:
+            enc = getattr(sys.stdout, "encoding", None) or "utf-8"
+            print(text.encode(enc, "backslashreplace").decode(enc), flush=True)
+    except BrokenPipeError:
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (AttributeError, OSError, ValueError):  # a stdout without a descriptor
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (for the rest of the process)
 
 
 def _int(name: str, text: str, lo: int, hi: int) -> int:
@@ -416,6 +428,9 @@ def _cmd_reproduce(a: argparse.Namespace) -> int:
             raise UsageError("--worker-timeout: only with --scheduler")
         worker_timeout = _one_float("--worker-timeout", a.worker_timeout, 0.0, 1e6, lo_open=True)
     _out_dir(a.out)
+    # the sweep's folder too: a file (or a link to nothing) named runs was the library's
+    # "out_dir: ..." or "[Errno 17] File exists" (exit 1), naming no option
+    _out_dir(os.path.join(a.out, "runs"))
     # named by the option here, before any work (the library names its parameter, out_dir):
     # the report's files and the lock of the sweep into its runs folder
     in_out = [os.path.join(a.out, n) for n in REPORT_FILES]

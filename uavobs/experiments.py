@@ -81,8 +81,18 @@ RUN_OPTIONS = ("filter", "initial_estimate")
 
 
 def _split_spec(spec: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(planner keys, ``simulate`` options) of a planner spec."""
-    spec = dict(spec)
+    """(planner keys, ``simulate`` options) of a planner spec (a mapping, or its (key,
+    value) pairs); a TypeError saying what a spec is for anything else (a name such as
+    "grid" or None gave dict()'s "dictionary update sequence element #0 has length 1")."""
+    try:
+        if isinstance(spec, str | bytes):
+            raise TypeError
+        spec = dict(spec)
+    except (TypeError, ValueError):
+        raise TypeError(
+            "planner spec: must be a mapping of planner options, e.g. {'kind': 'grid', "
+            f"'objective': 'mmd'}}, got {type(spec).__name__} {spec!r}"
+        ) from None
     return spec, {k: spec.pop(k) for k in RUN_OPTIONS if k in spec}
 
 
@@ -735,7 +745,7 @@ def run_sweep(
     or inf to wait for ever) is a TimeoutError (an OSError) before any cell is sent.
     """
     jobs = _int_in("jobs", jobs, 1, MAX_JOBS, f"an integer in [1, {MAX_JOBS}]")
-    cells = list(cells)
+    cells = _cell_list(cells)
     unique = _unique_cells(cells)
     if errors not in ERRORS:
         raise ValueError(f"errors: must be one of {', '.join(map(repr, ERRORS))}, got {errors!r}")
@@ -753,8 +763,10 @@ def run_sweep(
     else:
         dask = None
     out_dir = os.fspath(out_dir)
-    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
-        raise ValueError(f"out_dir: must be a directory, {out_dir} is a file")
+    if os.path.lexists(out_dir) and not os.path.isdir(out_dir):
+        # a link to nothing too: os.makedirs failed on it with "[Errno 17] File exists"
+        what = "a link to nothing" if not os.path.exists(out_dir) else "a file"
+        raise ValueError(f"out_dir: must be a directory, {out_dir} is {what}")
     os.makedirs(out_dir, exist_ok=True)
     with _sweep_lock(out_dir):
         failed = _run_sweep_locked(
@@ -771,6 +783,29 @@ def run_sweep(
             [exc for _, exc in failed],
         )
     return [cell_path(out_dir, c) for c in cells]
+
+
+def _cell_list(cells: Any) -> list[Cell]:
+    """``cells`` as a list; a TypeError naming what is not a `Cell` (a lone cell, a spec
+    dict, a key string), which otherwise failed as "'Cell' object is not iterable" or
+    "'str' object has no attribute 'key'"."""
+    if (
+        isinstance(cells, Cell)
+        or isinstance(cells, str | bytes | Mapping)
+        or not isinstance(cells, Iterable)
+    ):
+        raise TypeError(
+            "cells: must be a list of Cells (from cells_for), got "
+            f"{type(cells).__name__}" + (": give [cell]" if isinstance(cells, Cell) else "")
+        )
+    cells = list(cells)
+    for i, c in enumerate(cells):
+        if not isinstance(c, Cell):
+            raise TypeError(
+                f"cells: must be a list of Cells (from cells_for), got {type(c).__name__} "
+                f"{c!r} at index {i}"
+            )
+    return cells
 
 
 def _unique_cells(cells: list[Cell]) -> list[Cell]:
@@ -1072,7 +1107,7 @@ def load_results(cells: list[Cell], out_dir: str | os.PathLike) -> dict[str, Any
 
     out_dir = os.fspath(out_dir)
     runs = {}
-    for c in cells:
+    for c in _cell_list(cells):
         base = cell_path(out_dir, c)
         run = _saved_run(out_dir, c)  # raises for another cell's
         if run is None:

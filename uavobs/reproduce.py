@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavobs._checks import check_int
 from uavobs._io import atomic_write_files, check_not_folders
 from uavobs.experiments import WORKER_TIMEOUT, cells_for, load_results, run_sweep
 from uavobs.scenario import Scenario
@@ -561,6 +562,10 @@ def reproduce(
     """
     from uavobs.plots import plot_comparison, plot_itae_bars, png_bytes
 
+    # before any work: 0 seeds failed after the sweep, naming "x" (mc_stats's parameter), a
+    # float in range() ("'float' object cannot be interpreted as an integer"), and True
+    # ran a whole reproduction of one seed
+    seeds = check_int("seeds", seeds, 1)
     t_start = time.time()
     scenario = scenario or Scenario.paper()
     say = log or (lambda _msg: None)

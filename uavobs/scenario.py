@@ -469,6 +469,16 @@ class Scenario:
                 raise TypeError(
                     f"{k}: expected a number or a list of numbers, got {type(v).__name__} {v!r}"
                 )
+            # a list for a number, or a number for a list, named as given: converted to
+            # radians first, the error showed a value never written (bias = [1.0] as
+            # "got tuple (0.017453292519943295,)", estimate_start = 10 as "got float 0.174")
+            size = _VECTOR_SIZES.get(k)
+            if size is None and isinstance(v, list):
+                raise TypeError(f"{k}: expected a number, got a list {v!r}")
+            if size is not None and _is_number(v):
+                raise TypeError(
+                    f"{k}: expected a list of {size} numbers, got {type(v).__name__} {v!r}"
+                )
             if degrees:
                 try:
                     v = _convert(k, v, math.radians)
@@ -502,7 +512,9 @@ class Scenario:
                     f"scenario file {os.fspath(path)}: more than the {MAX_SCENARIO_BYTES} "
                     "bytes a scenario may have"
                 )
-            data = tomllib.loads(text.decode("utf-8"))
+            # utf-8-sig: a byte-order mark (Notepad's "UTF-8 with BOM") was "Invalid
+            # statement (at line 1, column 1)", on a line that shows nothing wrong
+            data = tomllib.loads(text.decode("utf-8-sig"))
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"scenario file {os.fspath(path)}: invalid TOML: {exc}") from None
         except UnicodeDecodeError as exc:
@@ -544,6 +556,12 @@ class Scenario:
         if path is not None:
             atomic_write_text(path, text)
         return text
+
+
+#: the number of components of each vector field (the others are numbers)
+_VECTOR_SIZES: dict[str, int] = {
+    f.name: len(f.default) for f in dataclasses.fields(Scenario) if isinstance(f.default, tuple)
+}
 
 
 def _reject_unknown(names: Any, what: str) -> None:
