@@ -46,6 +46,15 @@ def test_reproduce_small_end_to_end(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     rows = list(csv.DictReader(open(tmp_path / "table5.csv")))
     assert len(rows) == len(PAPER_TABLE5) * 5
+    # the paper's value in the unit of ours, said in each row (the paper's ITAE / 1e3, 5.42,
+    # stood beside our raw ITAE, 3013.9, in one row, neither labelled)
+    loc = next(r for r in rows if (r["metric"], r["algorithm"]) == ("itae_localization", "ncmowoa"))
+    assert float(loc["paper"]) == 5420.0 and loc["unit"].startswith("ITAE")
+    igd = next(r for r in rows if (r["metric"], r["algorithm"]) == ("igd_paper_x100", "ncmowoa"))
+    assert float(igd["paper"]) == 5.27 and igd["unit"].startswith("x 1e2")
+    t3 = list(csv.DictReader(open(tmp_path / "table3.csv")))
+    assert [float(r["paper_moo1"]) for r in t3] == [5420.0, 6830.0, 3220.0]
+    assert all(r["unit"].startswith("ITAE") for r in t3)
     fq = list(csv.DictReader(open(tmp_path / "front_quality.csv")))
     assert len(fq) == 4 * 5 * 2  # 4 step problems x 5 algorithms x 2 seeds
     assert all(float(r["igd_paper"]) >= 0 for r in fq if r["feasible"] == "True")

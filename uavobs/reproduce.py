@@ -516,6 +516,16 @@ def _fmt_stats(st: dict[str, float], scale: float = 1.0, digits: int = 3) -> str
     )
 
 
+ITAE_UNIT = "ITAE (the report's tables show it / 1e3)"
+"""The ``unit`` of the ITAE rows of table3.csv and table5.csv: the paper's values (given
+there / 1e3) are scaled back to ours."""
+
+
+def _times_1e3(value: float) -> float:
+    """A paper value given / 1e3 in the unit of ours (5.42 -> 5420.0, not 5420.000000000001)."""
+    return float(f"{value * 1e3:.12g}")
+
+
 def _csv(rows: list[dict[str, Any]]) -> str:
     if not rows:
         return ""
@@ -641,8 +651,11 @@ def reproduce(
         table3_rows.append(
             {
                 "metric": key,
-                "paper_moo1": pa,
-                "paper_moo2": pb,
+                # the paper's ITAE / 1e3 scaled back: in the CSV, paper and ours in one unit
+                # (the paper's 5.42 stood beside our 3013.9, neither labelled)
+                "unit": ITAE_UNIT,
+                "paper_moo1": _times_1e3(pa),
+                "paper_moo2": _times_1e3(pb),
                 **{f"moo1_{k}": v for k, v in sa.items()},
                 **{f"moo2_{k}": v for k, v in sb.items()},
                 "wilcoxon_p": p,
@@ -739,8 +752,15 @@ def reproduce(
                 txt = f"{pv} / {_fmt_stats(st, 1e3)}"
             ours_t5[key][alg] = st
             cells_txt.append(txt)
+            itae = not key.startswith(("gd_", "igd_"))
             table5_rows.append(
-                {"metric": key, "algorithm": alg, "paper": pv, **{k: v for k, v in st.items()}}
+                {
+                    "metric": key,
+                    "algorithm": alg,
+                    "unit": ITAE_UNIT if itae else "x 1e2 (as the paper's)",
+                    "paper": _times_1e3(pv) if itae else pv,
+                    **{k: v for k, v in st.items()},
+                }
             )
         lines.append(f"| {key} | " + " | ".join(cells_txt) + " |")
         if key == "itae_bias":
