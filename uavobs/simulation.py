@@ -546,7 +546,17 @@ def json_value(obj: Any) -> Any:
             return value
     elif isinstance(obj, np.ndarray):
         return obj.tolist()
-    raise TypeError(f"Run.save: {type(obj).__name__} value {obj!r} cannot be written to JSON")
+    # numpy's own name for the type: np.longdouble is "float128" before numpy 2, "longdouble"
+    # from 2 on, so named here as numpy 2 does, whatever the version
+    name = next(
+        (
+            n
+            for n, t in (("longdouble", np.longdouble), ("clongdouble", np.clongdouble))
+            if isinstance(obj, t)
+        ),
+        type(obj).__name__,
+    )
+    raise TypeError(f"Run.save: {name} value {obj!r} cannot be written to JSON")
 
 
 def _description(planner: Planner) -> dict[str, Any]:
