@@ -158,15 +158,18 @@ def _check_measurement(name: str, z: float, position: ArrayLike) -> tuple[float,
     """Return (z, position) as a float and a (2,) array, or raise naming the bad field."""
     if np.ndim(z) != 0:
         raise ValueError(f"{name}.update: z must be one bearing [rad], got shape {np.shape(z)}")
-    if isinstance(z, np.ndarray) and z.dtype.kind in "iuf":
-        z = z[()]  # a 0-d array of a number: that number
-    # a real number: a string ("0.1", b"1") or a bool was taken by float(), None and complex
-    # numbers raised float()'s own TypeError naming nothing
-    if isinstance(z, bool | np.bool_) or not isinstance(z, numbers.Real):
-        raise TypeError(f"{name}.update: z must be a finite bearing [rad] (a number), got {z!r}")
-    z = float(z)
-    if not np.isfinite(z):
-        raise ValueError(f"{name}.update: z must be a finite bearing [rad], got {z}")
+    # a real number (check_real's rule): a string ("0.1", b"1") or a bool was taken by
+    # float(), None and complex numbers raised float()'s own TypeError naming nothing
+    try:
+        z = check_real("z", z)
+    except TypeError:
+        raise TypeError(
+            f"{name}.update: z must be a finite bearing [rad] (a number), got {z!r}"
+        ) from None
+    except ValueError:
+        raise ValueError(
+            f"{name}.update: z must be a finite bearing [rad], got {float(z)}"
+        ) from None
     try:
         p = np.asarray(position)
     except (TypeError, ValueError):  # ragged

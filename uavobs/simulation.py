@@ -548,14 +548,10 @@ def json_value(obj: Any) -> Any:
         return obj.tolist()
     # numpy's own name for the type: np.longdouble is "float128" before numpy 2, "longdouble"
     # from 2 on, so named here as numpy 2 does, whatever the version
-    name = next(
-        (
-            n
-            for n, t in (("longdouble", np.longdouble), ("clongdouble", np.clongdouble))
-            if isinstance(obj, t)
-        ),
-        type(obj).__name__,
-    )
+    if isinstance(obj, np.longdouble | np.clongdouble):
+        name = "longdouble" if isinstance(obj, np.longdouble) else "clongdouble"
+    else:
+        name = type(obj).__name__
     raise TypeError(f"Run.save: {name} value {obj!r} cannot be written to JSON")
 
 
